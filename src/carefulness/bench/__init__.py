@@ -1,0 +1,1 @@
+"""Benchmarks behind `carefulness bench ...`; each module has `run(...) -> dict`."""

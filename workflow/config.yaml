@@ -1,0 +1,73 @@
+# carefulness workflow configuration: the one place for split, gains, rates and
+# thresholds. Validated against workflow/schemas/config.schema.yaml at start.
+# Override any key on the command line, e.g. `--config logs=/data/my_lab_logs`.
+
+# Input folder: <logs>/<participant>/<object>/<condition>/<trial>.{csv,c3d}
+# plus <logs>/participants.tsv.
+logs: logs
+# Output folder.
+results: results
+# Make any rejected input file fatal (default: list it in
+# results/ingest/rejected.tsv and go on with the other trials).
+strict: false
+# Master seed for everything random (model initialisation, synthetic cohort).
+seed: 20201026
+
+# Per task: which rigid body (Motive) or marker (C3D) is tracked, and the
+# target point that x is the distance to. target: "final" = the trial's own
+# final (offset) position (handovers), or [x, y, z] in metres in the capture
+# frame (pick and place: the place location).
+tasks:
+  handover:
+    body: wrist
+    target: final
+  pick-place:
+    body: cup
+    target: [0.45, 0.0, 0.78]
+
+ingest:
+  # Longest run of untracked frames that is interpolated [s]; longer = reject.
+  max_gap_s: 0.25
+  # Fewest valid samples that make a trial.
+  min_samples: 24
+  # Refuse files larger than this [MB] (no trial is anywhere near it).
+  max_file_mb: 64
+
+kinematics:
+  # Output rate of results/trials.parquet [Hz].
+  rate_hz: 120.0
+  # A single-frame jump larger than this is a marker glitch [m].
+  glitch_jump_m: 0.05
+  # Samples equal to the previous one for this many frames or more are frozen
+  # marker output, treated as untracked.
+  frozen_frames: 6
+  # Savitzky-Golay smoothing window [s] and polynomial order.
+  savgol_window_s: 0.1
+  savgol_order: 3
+  # Motion segmentation: speed thresholds with hysteresis [m/s].
+  onset_speed: 0.05
+  offset_speed: 0.03
+  # Shortest reach kept [s].
+  min_duration_s: 0.2
+
+# Which trials train the models; every other trial is the test set.
+# Default: the paper's: 3 participants with the red cup.
+split:
+  train:
+    participants: [p01, p02, p03]
+    objects: [red-cup]
+
+models:
+  # Number of Gaussian components per model, or "bic" to choose by BIC in
+  # [1, max_components].
+  n_components: 3
+  max_components: 6
+  # SEDS objective: "likelihood" or "mse".
+  objective: likelihood
+
+classifier:
+  # Paper Eq. 3 adaptation rate and step [s].
+  eps: 4.0
+  dt: 0.008333333333333333
+  # Sequential likelihood-ratio classifier: decision threshold on |log LR|.
+  llr_threshold: 4.6
