@@ -1,0 +1,24 @@
+# carefulness: reproduce Duarte et al. (ICDL-EpiRob 2020) from motion-capture logs.
+# Thin on purpose: the stages live in workflow/rules/, the logic in src/carefulness/.
+from snakemake.utils import min_version, validate
+
+min_version("9.0")
+
+
+configfile: "workflow/config.yaml"
+
+
+validate(config, "workflow/schemas/config.schema.yaml")
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/ingest.smk"
+include: "workflow/rules/kinematics.smk"
+
+
+rule all:
+    input:
+        trials=f"{RESULTS}/trials.parquet",
+        summary=f"{RESULTS}/trial_summary.parquet",
+        rejected=f"{RESULTS}/ingest/rejected.tsv",
+    default_target: True

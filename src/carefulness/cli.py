@@ -1,0 +1,226 @@
+"""The `carefulness` command line: the only door the workflow uses.
+
+Every command imports its heavy libraries inside the command, so
+``carefulness --help`` and small commands start fast.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+from typing import NoReturn, Optional
+
+import typer
+
+app = typer.Typer(
+    add_completion=False,
+    no_args_is_help=True,
+    pretty_exceptions_enable=False,
+    help="Careful or not careful? Motion-capture logs to SEDS models, an online classifier and a simulated iiwa 14.",
+)
+bench_app = typer.Typer(no_args_is_help=True, help="Benchmarks; each writes a JSON file of medians and ratios.")
+robot_app = typer.Typer(no_args_is_help=True, help="The simulated KUKA iiwa 14 with a Robotiq 2F-85.")
+app.add_typer(bench_app, name="bench")
+app.add_typer(robot_app, name="robot")
+
+ConfigOpt = typer.Option(None, "--config", help="Config YAML (default: workflow/config.yaml).")
+SettingsOpt = typer.Option(None, "--settings", help="Config as a JSON object (the workflow passes this).")
+
+
+def _fail(message: str, code: int = 1) -> NoReturn:
+    """Print one line ``error: ...`` to stderr and exit non-zero (no traceback)."""
+    typer.echo(f"error: {message}", err=True)
+    raise typer.Exit(code)
+
+
+def _cfg(config: Optional[Path], settings: Optional[str]) -> dict:
+    from carefulness.config import ConfigError, load
+
+    try:
+        return load(config, settings)
+    except ConfigError as exc:
+        _fail(str(exc))
+
+
+def _write_json(path: Path, payload: dict) -> None:
+    from carefulness import atomic
+
+    atomic.write_text(path, json.dumps(payload, indent=2, sort_keys=True) + "\n")
+
+
+# --------------------------------------------------------------------------- ingest
+
+
+@app.command()
+def ingest(
+    file: Path = typer.Argument(..., help="A log file: Motive CSV, legacy CSV or C3D."),
+    output: Path = typer.Option(..., "-o", "--output", help="The .mcap to write."),
+    body: Optional[str] = typer.Option(None, "--body", help="Tracked rigid body or marker (default: from the config, by task)."),
+    participant: Optional[str] = typer.Option(None, help="Identity, if the path does not follow the logs/ layout."),
+    object: Optional[str] = typer.Option(None, "--object", help="Object (cup) name."),
+    condition: Optional[str] = typer.Option(None, help="Condition: empty, full, half."),
+    trial: Optional[str] = typer.Option(None, help="Trial name."),
+    task: str = typer.Option("handover", help="handover or pick-place (picks the body from the config)."),
+    config: Optional[Path] = ConfigOpt,
+    settings: Optional[str] = SettingsOpt,
+) -> None:
+    """Read one log file, validate it, and write it as an MCAP trial log."""
+    from carefulness.config import ConfigError, get
+    from carefulness.io import read_trial
+    from carefulness.io.errors import LogFormatError
+    from carefulness.io.layout import identity_from_path
+    from carefulness.trial import TrialId
+
+    cfg = _cfg(config, settings)
+    ident = identity_from_path(file)
+    given = [participant, object, condition, trial]
+    if any(v is not None for v in given):
+        if ident is None and not all(v is not None for v in given):
+            _fail(f"{file}: give all of --participant --object --condition --trial (the path does not follow the logs/ layout)")
+        base = ident or TrialId("", "", "", "")
+        ident = TrialId(
+            participant or base.participant, object or base.object, condition or base.condition, trial or base.trial
+        )
+    if ident is None:
+        _fail(f"{file}: path does not follow <participant>/<object>/<condition>/<trial>.<ext>; "
+              "give --participant --object --condition --trial")
+    try:
+        if body is None:
+            body = get(cfg, f"tasks.{task}.body")
+        tr = read_trial(
+            file,
+            body=body,
+            identity=ident,
+            task=task,
+            max_gap_s=float(get(cfg, "ingest.max_gap_s")),
+            min_samples=int(get(cfg, "ingest.min_samples")),
+            max_file_mb=float(get(cfg, "ingest.max_file_mb")),
+        )
+    except (LogFormatError, ConfigError) as exc:
+        _fail(str(exc))
+    except OSError as exc:
+        _fail(f"{file}: {exc.strerror or exc}")
+    from carefulness import mcaplog
+
+    mcaplog.write_trial(tr, output, raw=file.read_bytes(), raw_name=file.name)
+    typer.echo(f"{output}: {tr.n_samples} samples at {tr.rate_hz:g} Hz, body {tr.body!r}, label {tr.label}")
+
+
+@app.command("ingest-participant")
+def ingest_participant(
+    participant: str = typer.Argument(...),
+    logs: Path = typer.Option(..., help="The logs folder."),
+    task: str = typer.Option(..., help="handover or pick-place (the participant's row in participants.tsv)."),
+    synthetic: bool = typer.Option(False, "--synthetic/--no-synthetic", help="The logs are the synthetic demo cohort."),
+    out_dir: Path = typer.Option(..., help="Folder for the participant's .mcap files."),
+    manifest: Path = typer.Option(..., help="TSV listing every file: accepted or rejected, with the reason."),
+    config: Optional[Path] = ConfigOpt,
+    settings: Optional[str] = SettingsOpt,
+) -> None:
+    """Ingest all of one participant's logs (the workflow's ingest job)."""
+    from carefulness.io.errors import LogFormatError
+    from carefulness.stages import StrictModeError, ingest_participant as run
+
+    cfg = _cfg(config, settings)
+    try:
+        rows = run(logs, participant, cfg, out_dir, manifest, task=task, synthetic=synthetic)
+    except (StrictModeError, LogFormatError) as exc:
+        _fail(str(exc))
+    bad = [r for r in rows if r.status != "accepted"]
+    for r in bad:
+        typer.echo(f"rejected: {r.reason}", err=True)
+    typer.echo(f"{participant}: {len(rows) - len(bad)} accepted, {len(bad)} rejected")
+
+
+@app.command()
+def inspect(file: Path = typer.Argument(..., help="An MCAP trial log.")) -> None:
+    """Print an MCAP trial log's metadata as JSON."""
+    from carefulness import mcaplog
+
+    try:
+        meta = mcaplog.read_metadata(file)
+    except Exception as exc:  # noqa: BLE001 - any failure to read is reported in one line
+        _fail(f"{file}: {exc}")
+    typer.echo(json.dumps(meta, indent=2, sort_keys=True, ensure_ascii=False))
+
+
+@app.command()
+def export(
+    file: Path = typer.Argument(..., help="An MCAP trial log."),
+    output: Path = typer.Option(..., "-o", "--output", help=".csv or .parquet"),
+) -> None:
+    """Write a trial's samples in SI units (time, position, orientation) as CSV or Parquet."""
+    from carefulness import mcaplog
+
+    if output.suffix.lower() not in (".csv", ".parquet"):
+        _fail(f"{output}: the output must end in .csv or .parquet")
+    try:
+        mcaplog.export_samples(file, output)
+    except Exception as exc:  # noqa: BLE001
+        _fail(f"{file}: {exc}")
+    typer.echo(f"{output}")
+
+
+@app.command()
+def synth(
+    out: Path = typer.Option(Path("logs"), "-o", "--out", help="Folder to write the demo cohort to."),
+    seed: Optional[int] = typer.Option(None, help="Seed (default: the config's seed)."),
+    config: Optional[Path] = ConfigOpt,
+) -> None:
+    """Write the synthetic demo cohort (virtual participants), byte for byte from a seed."""
+    from carefulness.synth import generate
+
+    if seed is None:
+        from carefulness.config import get
+
+        seed = int(get(_cfg(config, None), "seed"))
+    paths = generate(out, seed=seed)
+    typer.echo(f"{out}: {len(paths)} files written (synthetic cohort, seed {seed})")
+
+
+@app.command()
+def kinematics(
+    manifest: Path = typer.Argument(..., help="An ingest manifest (results/ingest/<participant>.tsv)."),
+    steps: Path = typer.Option(..., help="Per-step Parquet to write."),
+    summary: Path = typer.Option(..., help="Per-trial summary Parquet to write."),
+    out_manifest: Path = typer.Option(..., "--manifest", help="Manifest TSV to write."),
+    config: Optional[Path] = ConfigOpt,
+    settings: Optional[str] = SettingsOpt,
+) -> None:
+    """Segment, de-glitch, smooth and differentiate one participant's trials."""
+    from carefulness.stages import StrictModeError, kinematics_participant
+
+    cfg = _cfg(config, settings)
+    try:
+        rows = kinematics_participant(manifest, cfg, steps, summary, out_manifest)
+    except StrictModeError as exc:
+        _fail(str(exc))
+    bad = [r for r in rows if r.status != "accepted"]
+    for r in bad:
+        typer.echo(f"rejected: {r.reason}", err=True)
+    typer.echo(f"{manifest}: {len(rows) - len(bad)} trials segmented, {len(bad)} rejected")
+
+
+@app.command()
+def collect(
+    steps: list[Path] = typer.Option(..., help="Per-participant step tables (repeat the option)."),
+    summary: list[Path] = typer.Option(..., help="Per-participant summaries (repeat)."),
+    manifest: list[Path] = typer.Option(..., help="Manifests of every stage (repeat)."),
+    trials: Path = typer.Option(..., help="results/trials.parquet"),
+    trial_summary: Path = typer.Option(..., help="results/trial_summary.parquet"),
+    rejected: Path = typer.Option(..., help="results/ingest/rejected.tsv"),
+) -> None:
+    """Merge the per-participant tables and list every rejected file."""
+    from carefulness.stages import collect as run
+
+    n, bad = run(steps, summary, manifest, trials, trial_summary, rejected)
+    typer.echo(f"{n} trials in {trials}; {bad} rejected files listed in {rejected}")
+
+
+def main() -> None:  # pragma: no cover - entry point
+    app()
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(app())

@@ -1,0 +1,437 @@
+"""A :class:`~carefulness.trial.Trial` to and from MCAP, losslessly.
+
+One trial is one ``.mcap`` file (``results/mcap/<participant>/<object>/<condition>/<trial>.mcap``).
+The layout below is a contract that other tools read; change it only together
+with :data:`FORMAT_VERSION`.
+
+File layout (format ``carefulness.mcaplog``, version 1)
+-------------------------------------------------------
+
+Header: profile ``""``, library ``carefulness.mcaplog/1 mcap-python/<version>``.
+
+Channel ``/mocap/pose`` (:data:`POSE_TOPIC`), message encoding ``protobuf``,
+schema ``foxglove.PoseInFrame`` (Foxglove's well-known schema; encoding
+``protobuf``, data = serialized ``FileDescriptorSet``). One message per sample,
+untracked samples included:
+
+* ``log_time = publish_time = timestamp = round(t_s * 1e9)`` [ns], where
+  ``t_s`` is the trial's capture time [s] (the capture system's clock, not the
+  Unix epoch). Messages are written in time order (stable for equal times).
+* ``frame_id = "mocap"``: the capture system's global frame.
+* ``pose.position`` [m]; NaN for untracked samples.
+* ``pose.orientation`` the unit quaternion ``(x, y, z, w)``; for sources without
+  orientation (markers, legacy CSV) the identity ``(0, 0, 0, 1)``, and the
+  metadata says ``orientation = none``.
+* Channel metadata: ``body``, ``position_unit = m``, ``orientation``.
+
+Rerun's MCAP importer shows it as entity ``/mocap/pose`` (``InstancePoses3D``
+plus ``CoordinateFrame``); Foxglove's 3D panel shows it as a pose.
+
+Messages are chunked and zstd-compressed (lz4, else none, when zstd is not
+installed). Nothing depends on the wall clock: the same trial gives a
+byte-identical file.
+
+Metadata records:
+
+* ``carefulness.trial`` (:data:`TRIAL_METADATA`): exactly
+  :meth:`Trial.metadata() <carefulness.trial.Trial.metadata>` (identity, label,
+  task, body, ``rate_hz`` as ``repr(float)``, units, ``orientation``, source
+  format, path and SHA-256, ``synthetic``, ``n_samples``, ``meta.<key>``).
+* ``carefulness.format`` (:data:`FORMAT_METADATA`): ``format``,
+  ``format_version``, ``pose_topic``, ``pose_schema``, ``frame_id``,
+  ``time_ns``, ``samples_attachment``, ``samples_layout``, ``raw_attachment``
+  (name, or ``""`` when no raw file is attached), ``raw_media_type``.
+
+Attachments (``log_time = create_time`` = time of the first sample [ns], 0 if none):
+
+* ``carefulness.samples`` (:data:`SAMPLES_ATTACHMENT`), media type
+  ``application/octet-stream``: the exact sample arrays, no header, C order,
+  little-endian, concatenated: ``t`` float64[n] [s], ``frame`` int64[n],
+  ``position`` float64[n, 3] [m], then, only when ``orientation`` is
+  ``quaternion_xyzw``, ``orientation`` float64[n, 4] (x, y, z, w); ``n`` is the
+  metadata's ``n_samples``. This is what :func:`read_trial` returns (float64
+  bits, NaN payloads included); the pose channel is checked against it.
+* the original source file, named as the source file (e.g. ``3_right.csv``),
+  media type ``text/csv`` (``.csv``, ``.tsv``, ``.txt``) or
+  ``application/octet-stream`` (``.c3d`` and others): the input, byte for byte
+  (its SHA-256 is the metadata's ``source_sha256``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+from collections.abc import Mapping
+from pathlib import Path, PurePath
+
+import numpy as np
+from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
+from mcap import __version__ as _mcap_version
+from mcap.reader import make_reader
+from mcap.writer import CompressionType, Writer
+from mcap_protobuf.schema import build_file_descriptor_set
+
+from carefulness.atomic import atomic_path
+from carefulness.trial import Trial, TrialId
+
+__all__ = [
+    "FORMAT",
+    "FORMAT_METADATA",
+    "FORMAT_VERSION",
+    "FRAME_ID",
+    "POSE_TOPIC",
+    "SAMPLES_ATTACHMENT",
+    "TRIAL_METADATA",
+    "McapLogError",
+    "export_samples",
+    "read_attachment",
+    "read_format",
+    "read_metadata",
+    "read_trial",
+    "write_trial",
+]
+
+FORMAT = "carefulness.mcaplog"
+FORMAT_VERSION = "1"
+POSE_TOPIC = "/mocap/pose"
+POSE_SCHEMA = "foxglove.PoseInFrame"
+FRAME_ID = "mocap"
+TRIAL_METADATA = "carefulness.trial"
+FORMAT_METADATA = "carefulness.format"
+SAMPLES_ATTACHMENT = "carefulness.samples"
+SAMPLES_LAYOUT = "t:<f8[n];frame:<i8[n];position:<f8[n,3];orientation:<f8[n,4] if orientation=quaternion_xyzw"
+TIME_NS = "log_time=publish_time=timestamp=round(t_s*1e9)"
+LIBRARY = f"{FORMAT}/{FORMAT_VERSION} mcap-python/{_mcap_version}"
+
+_TEXT_SUFFIXES = {".csv", ".tsv", ".txt"}
+_MAX_T_S = (2**63 - 1) / 1e9  # log_time is an unsigned 64-bit ns count; keep int64-safe
+
+
+class McapLogError(ValueError):
+    """An .mcap file that is not a valid carefulness trial log, or is internally inconsistent."""
+
+
+def _compression() -> CompressionType:
+    """zstd if installed, else lz4, else none."""
+    try:
+        import zstandard  # noqa: F401
+
+        return CompressionType.ZSTD
+    except ImportError:
+        pass
+    try:
+        import lz4  # noqa: F401
+
+        return CompressionType.LZ4
+    except ImportError:
+        return CompressionType.NONE
+
+
+def _media_type(name: str) -> str:
+    return "text/csv" if PurePath(name).suffix.lower() in _TEXT_SUFFIXES else "application/octet-stream"
+
+
+def _time_ns(t: np.ndarray) -> np.ndarray:
+    """Sample times [s] -> MCAP times [ns] (int64), ``round(t * 1e9)``."""
+    if t.size and (not np.isfinite(t).all() or t.min() < 0.0 or t.max() > _MAX_T_S):
+        raise ValueError("sample times must be finite, >= 0 s and < 9.2e9 s to be MCAP log times")
+    return np.rint(t * 1e9).astype(np.int64)
+
+
+def _samples_bytes(trial: Trial) -> bytes:
+    parts = [trial.t.astype("<f8"), trial.frame.astype("<i8"), trial.position.astype("<f8")]
+    if trial.orientation is not None:
+        parts.append(trial.orientation.astype("<f8"))
+    return b"".join(np.ascontiguousarray(p).tobytes() for p in parts)
+
+
+def write_trial(
+    trial: Trial,
+    path: str | Path,
+    raw: bytes | None = None,
+    raw_name: str | None = None,
+) -> None:
+    """Write ``trial`` to ``path`` as one MCAP file (layout in the module docstring), atomically.
+
+    Args:
+        trial: the trial; times [s] must be finite and >= 0 (they become MCAP
+            log times in ns).
+        path: the ``.mcap`` file to write; parent folders are created.
+        raw: the source file's bytes, attached verbatim; None attaches nothing.
+            When ``trial.source_sha256`` is set it must match ``raw``.
+        raw_name: attachment name; default the file name of ``trial.source_path``
+            (or ``source`` when that is empty).
+
+    Raises:
+        ValueError: times not representable, raw bytes not matching the
+            trial's SHA-256, or a raw name clashing with the samples attachment.
+    """
+    ns = _time_ns(trial.t)
+    order = np.argsort(ns, kind="stable")
+    if raw is not None:
+        raw = bytes(raw)
+        if raw_name is None:
+            raw_name = PurePath(trial.source_path).name or "source"
+        if raw_name == SAMPLES_ATTACHMENT:
+            raise ValueError(f"raw attachment name {raw_name!r} is reserved")
+        if trial.source_sha256 and hashlib.sha256(raw).hexdigest() != trial.source_sha256.lower():
+            raise ValueError(f"Trial {trial.id.key}: raw bytes do not match source_sha256")
+    orientation_kind = "quaternion_xyzw" if trial.orientation is not None else "none"
+    start_ns = int(ns[order[0]]) if ns.size else 0
+
+    with atomic_path(path) as tmp, open(tmp, "wb") as stream:
+        writer = Writer(stream, compression=_compression())
+        writer.start(profile="", library=LIBRARY)
+        schema_id = writer.register_schema(
+            name=POSE_SCHEMA,
+            encoding="protobuf",
+            data=build_file_descriptor_set(PoseInFrame).SerializeToString(deterministic=True),
+        )
+        channel_id = writer.register_channel(
+            topic=POSE_TOPIC,
+            message_encoding="protobuf",
+            schema_id=schema_id,
+            metadata={"body": trial.body, "position_unit": "m", "orientation": orientation_kind},
+        )
+        msg = PoseInFrame(frame_id=FRAME_ID)
+        pos, quat = msg.pose.position, msg.pose.orientation
+        quat.x, quat.y, quat.z, quat.w = 0.0, 0.0, 0.0, 1.0
+        positions = trial.position.tolist()
+        orientations = trial.orientation.tolist() if trial.orientation is not None else None
+        for seq, i in enumerate(order.tolist()):
+            stamp = int(ns[i])
+            msg.timestamp.seconds, msg.timestamp.nanos = divmod(stamp, 1_000_000_000)
+            pos.x, pos.y, pos.z = positions[i]
+            if orientations is not None:
+                quat.x, quat.y, quat.z, quat.w = orientations[i]
+            writer.add_message(
+                channel_id=channel_id,
+                log_time=stamp,
+                publish_time=stamp,
+                data=msg.SerializeToString(deterministic=True),
+                sequence=seq,
+            )
+        writer.add_metadata(TRIAL_METADATA, trial.metadata())
+        writer.add_metadata(
+            FORMAT_METADATA,
+            {
+                "format": FORMAT,
+                "format_version": FORMAT_VERSION,
+                "pose_topic": POSE_TOPIC,
+                "pose_schema": POSE_SCHEMA,
+                "frame_id": FRAME_ID,
+                "time_ns": TIME_NS,
+                "samples_attachment": SAMPLES_ATTACHMENT,
+                "samples_layout": SAMPLES_LAYOUT,
+                "raw_attachment": raw_name if raw is not None else "",
+                "raw_media_type": _media_type(raw_name) if raw is not None else "",
+            },
+        )
+        writer.add_attachment(
+            create_time=start_ns,
+            log_time=start_ns,
+            name=SAMPLES_ATTACHMENT,
+            media_type="application/octet-stream",
+            data=_samples_bytes(trial),
+        )
+        if raw is not None:
+            assert raw_name is not None
+            writer.add_attachment(
+                create_time=start_ns, log_time=start_ns, name=raw_name, media_type=_media_type(raw_name), data=raw
+            )
+        writer.finish()
+
+
+def _metadata_records(path: str | Path) -> dict[str, dict[str, str]]:
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        return {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+
+
+def _attachments(path: str | Path) -> dict[str, bytes]:
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        return {a.name: bytes(a.data) for a in reader.iter_attachments()}
+
+
+def read_metadata(path: str | Path) -> dict[str, str]:
+    """The ``carefulness.trial`` metadata record (:meth:`Trial.metadata`) of an .mcap file."""
+    records = _metadata_records(path)
+    if TRIAL_METADATA not in records:
+        raise McapLogError(f"{path}: no {TRIAL_METADATA!r} metadata record")
+    return records[TRIAL_METADATA]
+
+
+def read_format(path: str | Path) -> dict[str, str]:
+    """The ``carefulness.format`` metadata record of an .mcap file (layout facts, attachment names)."""
+    records = _metadata_records(path)
+    fmt = records.get(FORMAT_METADATA)
+    if fmt is None or fmt.get("format") != FORMAT:
+        raise McapLogError(f"{path}: not a {FORMAT} file (no {FORMAT_METADATA!r} metadata record)")
+    if fmt.get("format_version") != FORMAT_VERSION:
+        raise McapLogError(f"{path}: unsupported {FORMAT} version {fmt.get('format_version')!r}")
+    return fmt
+
+
+def read_attachment(path: str | Path) -> tuple[str, bytes]:
+    """``(name, bytes)`` of the original source file attached to an .mcap file.
+
+    Raises:
+        LookupError: the file has no raw source attached.
+        McapLogError: the bytes do not match the metadata's ``source_sha256``.
+    """
+    fmt = read_format(path)
+    name = fmt.get("raw_attachment", "")
+    if not name:
+        raise LookupError(f"{path}: no raw source file attached")
+    attachments = _attachments(path)
+    if name not in attachments:
+        raise McapLogError(f"{path}: attachment {name!r} named in {FORMAT_METADATA} is missing")
+    data = attachments[name]
+    sha = read_metadata(path).get("source_sha256", "")
+    if sha and hashlib.sha256(data).hexdigest() != sha.lower():
+        raise McapLogError(f"{path}: attachment {name!r} does not match source_sha256")
+    return name, data
+
+
+def _trial_from(meta: Mapping[str, str], samples: bytes, where: str) -> Trial:
+    try:
+        n = int(meta["n_samples"])
+        kind = meta["orientation"]
+        ident = TrialId(meta["participant"], meta["object"], meta["condition"], meta["trial"])
+        rate_hz = float(meta["rate_hz"])
+        fields = {
+            k: meta[k]
+            for k in ("body", "source_format", "source_path", "source_sha256", "task", "length_unit_source")
+        }
+        synthetic = {"true": True, "false": False}[meta["synthetic"]]
+    except (KeyError, ValueError) as exc:
+        raise McapLogError(f"{where}: bad {TRIAL_METADATA} metadata: {exc!r}") from exc
+    if kind not in ("quaternion_xyzw", "none"):
+        raise McapLogError(f"{where}: unknown orientation kind {kind!r}")
+    width = 8 + 8 + 24 + (32 if kind != "none" else 0)
+    if n < 0 or len(samples) != n * width:
+        raise McapLogError(f"{where}: {SAMPLES_ATTACHMENT} holds {len(samples)} bytes, expected {n} x {width}")
+    buf = memoryview(samples)
+    t = np.frombuffer(buf[: 8 * n], dtype="<f8").astype(np.float64)
+    frame = np.frombuffer(buf[8 * n : 16 * n], dtype="<i8").astype(np.int64)
+    position = np.frombuffer(buf[16 * n : 40 * n], dtype="<f8").astype(np.float64).reshape(n, 3)
+    orientation = None
+    if kind != "none":
+        orientation = np.frombuffer(buf[40 * n :], dtype="<f8").astype(np.float64).reshape(n, 4)
+    trial = Trial(
+        id=ident,
+        t=t,
+        position=position,
+        orientation=orientation,
+        frame=frame,
+        rate_hz=rate_hz,
+        body=fields["body"],
+        source_format=fields["source_format"],
+        source_path=fields["source_path"],
+        source_sha256=fields["source_sha256"],
+        length_unit=fields["length_unit_source"],
+        task=fields["task"],
+        synthetic=synthetic,
+        meta={k[len("meta.") :]: v for k, v in meta.items() if k.startswith("meta.")},
+    )
+    if trial.metadata() != dict(meta):
+        raise McapLogError(f"{where}: {TRIAL_METADATA} metadata inconsistent with the trial it describes")
+    return trial
+
+
+def _check_poses(path: str | Path, trial: Trial) -> None:
+    """Check the pose channel against the exact samples (times in ns, positions, orientations)."""
+    ns = _time_ns(trial.t)
+    order = np.argsort(ns, kind="stable")
+    n = trial.n_samples
+    got_ns = np.empty(n, dtype=np.int64)
+    got = np.empty((n, 7), dtype=np.float64)
+    k = 0
+    msg = PoseInFrame()
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        for schema, channel, message in reader.iter_messages(topics=[POSE_TOPIC], log_time_order=True):
+            if schema is None or schema.name != POSE_SCHEMA or channel.message_encoding != "protobuf":
+                raise McapLogError(f"{path}: {POSE_TOPIC} is not {POSE_SCHEMA} in protobuf")
+            if k >= n:
+                raise McapLogError(f"{path}: more pose messages than the {n} samples")
+            msg.ParseFromString(message.data)
+            stamp = msg.timestamp.seconds * 1_000_000_000 + msg.timestamp.nanos
+            if msg.frame_id != FRAME_ID or message.log_time != stamp or message.publish_time != stamp:
+                raise McapLogError(f"{path}: pose message {k} has frame {msg.frame_id!r} or inconsistent times")
+            p, q = msg.pose.position, msg.pose.orientation
+            got_ns[k] = stamp
+            got[k] = (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
+            k += 1
+    if k != n:
+        raise McapLogError(f"{path}: {k} pose messages for {n} samples")
+    if trial.orientation is not None:
+        quat = trial.orientation[order]
+    else:
+        quat = np.broadcast_to(np.array([0.0, 0.0, 0.0, 1.0]), (n, 4))
+    want = np.concatenate([trial.position[order], quat], axis=1)
+    if not (np.array_equal(got_ns, ns[order]) and np.array_equal(got, want, equal_nan=True)):
+        raise McapLogError(f"{path}: the pose channel disagrees with {SAMPLES_ATTACHMENT}")
+
+
+def read_trial(path: str | Path, verify: bool = True) -> Trial:
+    """Read the trial written by :func:`write_trial`, equal bit for bit to the one written.
+
+    The samples come from the ``carefulness.samples`` attachment, the other
+    fields from the ``carefulness.trial`` metadata.
+
+    Args:
+        path: the ``.mcap`` file.
+        verify: also decode the pose channel and check it against the samples
+            (times to the ns, positions and orientations exactly, NaN at the
+            same places).
+
+    Raises:
+        McapLogError: not a carefulness trial log, or inconsistent.
+    """
+    read_format(path)
+    meta = read_metadata(path)
+    attachments = _attachments(path)
+    if SAMPLES_ATTACHMENT not in attachments:
+        raise McapLogError(f"{path}: no {SAMPLES_ATTACHMENT!r} attachment")
+    trial = _trial_from(meta, attachments[SAMPLES_ATTACHMENT], str(path))
+    if verify:
+        try:
+            _check_poses(path, trial)
+        except ValueError as exc:
+            if isinstance(exc, McapLogError):
+                raise
+            raise McapLogError(f"{path}: {exc}") from exc
+    return trial
+
+
+def export_samples(path_mcap: str | Path, out_path: str | Path) -> None:
+    """Write a trial's samples in SI units to ``.csv`` or ``.parquet`` (by extension), atomically.
+
+    Columns: ``t_s`` [s], ``frame`` (capture frame index), ``x_m``, ``y_m``,
+    ``z_m`` [m] in the capture frame (NaN when untracked), and, when the trial
+    has an orientation, ``qx``, ``qy``, ``qz``, ``qw`` (unit quaternion).
+    """
+    import polars as pl
+
+    out_path = Path(out_path)
+    suffix = out_path.suffix.lower()
+    if suffix not in (".csv", ".parquet"):
+        raise ValueError(f"{out_path}: export format must be .csv or .parquet")
+    trial = read_trial(path_mcap)
+    columns: dict[str, np.ndarray] = {
+        "t_s": trial.t,
+        "frame": trial.frame,
+        "x_m": trial.position[:, 0],
+        "y_m": trial.position[:, 1],
+        "z_m": trial.position[:, 2],
+    }
+    if trial.orientation is not None:
+        for j, name in enumerate(("qx", "qy", "qz", "qw")):
+            columns[name] = trial.orientation[:, j]
+    df = pl.DataFrame({k: pl.Series(k, np.ascontiguousarray(v)) for k, v in columns.items()})
+    with atomic_path(out_path) as tmp:
+        if suffix == ".csv":
+            df.write_csv(tmp)
+        else:
+            df.write_parquet(tmp, statistics=True)

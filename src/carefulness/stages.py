@@ -1,0 +1,235 @@
+"""The workflow's stages as functions over files: what each CLI command runs.
+
+Each stage reads the previous stage's files and writes its own atomically.
+A bad input file never stops the other trials and is never dropped: it gets a
+row, with its reason, in the stage's manifest, and the manifests end up in
+``results/ingest/rejected.tsv``. With ``strict: true`` the first bad file is
+fatal instead.
+"""
+
+from __future__ import annotations
+
+import csv
+import io as _io
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from carefulness import atomic
+from carefulness.config import get
+
+MANIFEST_COLUMNS = (
+    "participant",
+    "object",
+    "condition",
+    "trial",
+    "source",
+    "stage",
+    "status",
+    "reason",
+    "output",
+)
+
+
+class StrictModeError(RuntimeError):
+    """A file was rejected while ``strict: true``; fix or remove the file, or set strict: false."""
+
+
+@dataclass
+class ManifestRow:
+    participant: str
+    object: str
+    condition: str
+    trial: str
+    source: str
+    stage: str
+    status: str  # "accepted" or "rejected"
+    reason: str = ""
+    output: str = ""
+
+    def as_list(self) -> list[str]:
+        return [str(getattr(self, c)).replace("\t", " ").replace("\n", " ") for c in MANIFEST_COLUMNS]
+
+
+def write_tsv(path: str | Path, rows: list[ManifestRow]) -> None:
+    """Write manifest rows as TSV (header first), atomically, in a stable order."""
+    buf = _io.StringIO()
+    w = csv.writer(buf, delimiter="\t", lineterminator="\n", quoting=csv.QUOTE_MINIMAL)
+    w.writerow(MANIFEST_COLUMNS)
+    for r in sorted(rows, key=lambda r: (r.participant, r.object, r.condition, r.trial, r.source, r.stage)):
+        w.writerow(r.as_list())
+    atomic.write_text(path, buf.getvalue())
+
+
+def read_tsv(path: str | Path) -> list[ManifestRow]:
+    with open(path, encoding="utf-8", newline="") as fh:
+        r = csv.reader(fh, delimiter="\t")
+        header = next(r)
+        if tuple(header) != MANIFEST_COLUMNS:
+            raise ValueError(f"{path}: not a carefulness manifest (header {header})")
+        return [ManifestRow(*row) for row in r]
+
+
+def participant_row(logs_root: Path, participant: str) -> dict[str, str]:
+    """The participant's row of ``<logs>/participants.tsv``."""
+    from carefulness.io.layout import read_participants
+
+    rows = read_participants(logs_root / "participants.tsv")
+    for row in rows:
+        if row["participant"] == participant:
+            return row
+    from carefulness.io.errors import LogFormatError
+
+    raise LogFormatError(logs_root / "participants.tsv", f"no row for participant {participant!r}; add one")
+
+
+def ingest_participant(
+    logs_root: str | Path,
+    participant: str,
+    cfg: dict[str, Any],
+    out_dir: str | Path,
+    manifest: str | Path,
+    *,
+    task: str | None = None,
+    synthetic: bool | None = None,
+) -> list[ManifestRow]:
+    """Read every log file of one participant into ``<out_dir>/<object>/<condition>/<trial>.mcap``.
+
+    ``task`` and ``synthetic`` default to the participant's row of
+    ``participants.tsv`` (the workflow passes them, so editing another row
+    does not rerun this participant).
+
+    Returns (and writes to ``manifest``) one row per file: accepted with its
+    MCAP path, or rejected with the reader's message.
+    """
+    from carefulness import mcaplog
+    from carefulness.io import read_trial
+    from carefulness.io.errors import LogFormatError
+    from carefulness.io.layout import discover_trials, identity_from_path
+
+    logs_root = Path(logs_root)
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    if task is None or synthetic is None:
+        row = participant_row(logs_root, participant)
+        task = row["task"] if task is None else task
+        synthetic = (row.get("synthetic", "no") == "yes") if synthetic is None else synthetic
+    body = get(cfg, f"tasks.{task}.body")
+    strict = bool(cfg.get("strict", False))
+    rows: list[ManifestRow] = []
+    for path in discover_trials(logs_root, participant):
+        rel = path.relative_to(logs_root).as_posix()
+        ident = identity_from_path(path, logs_root)
+        if ident is None:
+            err = LogFormatError(path, "path does not follow <participant>/<object>/<condition>/<trial>.<ext>")
+            if strict:
+                raise StrictModeError(str(err))
+            rows.append(ManifestRow(participant, "", "", path.stem, rel, "ingest", "rejected", str(err)))
+            continue
+        base = ManifestRow(ident.participant, ident.object, ident.condition, ident.trial, rel, "ingest", "accepted")
+        try:
+            trial = read_trial(
+                path,
+                body=body,
+                identity=ident,
+                task=task,
+                synthetic=synthetic,
+                max_gap_s=float(get(cfg, "ingest.max_gap_s")),
+                min_samples=int(get(cfg, "ingest.min_samples")),
+                max_file_mb=float(get(cfg, "ingest.max_file_mb")),
+            )
+        except LogFormatError as err:
+            if strict:
+                raise StrictModeError(str(err)) from None
+            base.status, base.reason = "rejected", str(err)
+            rows.append(base)
+            continue
+        # Store the path relative to the logs root, so the outputs do not
+        # depend on where the logs folder is.
+        trial = trial.with_(source_path=rel)
+        out = out_dir / ident.object / ident.condition / f"{ident.trial}.mcap"
+        mcaplog.write_trial(trial, out, raw=path.read_bytes(), raw_name=path.name)
+        base.output = out.as_posix()
+        rows.append(base)
+    write_tsv(manifest, rows)
+    return rows
+
+
+def kinematics_participant(
+    manifest: str | Path,
+    cfg: dict[str, Any],
+    steps_out: str | Path,
+    summary_out: str | Path,
+    manifest_out: str | Path,
+) -> list[ManifestRow]:
+    """Segment and differentiate every accepted trial of one ingest manifest.
+
+    Writes the per-step table and the per-trial summary as Parquet and a
+    manifest row per trial (a trial the kinematics cannot use is rejected with
+    the reason, never dropped).
+    """
+    import dataclasses
+
+    import polars as pl
+
+    from carefulness import mcaplog
+    from carefulness.kinematics import KinematicsError, KinematicsParams, process_trial, summary_frame, trials_frame
+
+    strict = bool(cfg.get("strict", False))
+    rows: list[ManifestRow] = []
+    done = []
+    params_by_task: dict[str, Any] = {}
+    for r in read_tsv(manifest):
+        if r.status != "accepted":
+            continue
+        trial = mcaplog.read_trial(r.output)
+        if trial.task not in params_by_task:
+            params_by_task[trial.task] = KinematicsParams.from_config(cfg, trial.task)
+        row = ManifestRow(r.participant, r.object, r.condition, r.trial, r.source, "kinematics", "accepted", "", "")
+        try:
+            seg = process_trial(trial, **dataclasses.asdict(params_by_task[trial.task]))
+        except KinematicsError as err:
+            if strict:
+                raise StrictModeError(f"{r.source}: {err}") from None
+            row.status, row.reason = "rejected", f"{r.source}: {err}"
+            rows.append(row)
+            continue
+        done.append((trial, seg))
+        rows.append(row)
+    steps = trials_frame(done) if done else None
+    summary = summary_frame(done) if done else None
+    for frame, out in ((steps, steps_out), (summary, summary_out)):
+        if frame is None:
+            frame = pl.DataFrame()
+        with atomic.atomic_path(out) as tmp:
+            frame.write_parquet(tmp, statistics=False)
+    write_tsv(manifest_out, rows)
+    return rows
+
+
+def collect(
+    steps: list[Path],
+    summaries: list[Path],
+    manifests: list[Path],
+    trials_out: Path,
+    summary_out: Path,
+    rejected_out: Path,
+) -> tuple[int, int]:
+    """Concatenate the per-participant tables; list every rejected file in one TSV.
+
+    Returns (number of accepted trials, number of rejected files).
+    """
+    import polars as pl
+
+    def concat(paths: list[Path]) -> pl.DataFrame:
+        frames = [pl.read_parquet(p) for p in sorted(paths)]
+        frames = [f for f in frames if f.height > 0]
+        return pl.concat(frames, how="vertical") if frames else pl.DataFrame()
+
+    for frame, out in ((concat(steps), trials_out), (concat(summaries), summary_out)):
+        with atomic.atomic_path(out) as tmp:
+            frame.write_parquet(tmp, statistics=False)
+    rejected = [r for m in manifests for r in read_tsv(m) if r.status != "accepted"]
+    write_tsv(rejected_out, rejected)
+    n = pl.read_parquet(summary_out).height if Path(summary_out).stat().st_size else 0
+    return n, len(rejected)

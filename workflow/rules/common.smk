@@ -1,0 +1,75 @@
+# Shared by every stage: paths, the participants table, and job settings.
+import json
+import shlex
+from pathlib import Path
+
+import pandas as pd
+from snakemake.exceptions import WorkflowError
+
+LOGS = Path(config["logs"])
+RESULTS = config["results"].rstrip("/")
+PARTICIPANTS_TSV = LOGS / "participants.tsv"
+
+
+def _read_participants():
+    """logs/participants.tsv, validated; every folder has a row and every row a folder."""
+    if not PARTICIPANTS_TSV.is_file():
+        raise WorkflowError(
+            f"{PARTICIPANTS_TSV}: missing. Each folder under {LOGS}/ needs a row "
+            "(participant<TAB>task<TAB>synthetic<TAB>notes); see README 'Adding a participant'."
+        )
+    table = pd.read_csv(PARTICIPANTS_TSV, sep="\t", dtype=str, keep_default_na=False, comment=None)
+    validate(table, "../schemas/participants.schema.yaml")
+    dup = table["participant"][table["participant"].duplicated()].tolist()
+    if dup:
+        raise WorkflowError(f"{PARTICIPANTS_TSV}: participant(s) listed twice: {', '.join(dup)}")
+    folders = sorted(p.name for p in LOGS.iterdir() if p.is_dir() and not p.name.startswith("."))
+    rows = table["participant"].tolist()
+    problems = []
+    for name in folders:
+        if name not in rows:
+            problems.append(f"folder {LOGS / name}/ has no row in {PARTICIPANTS_TSV}; add one")
+    for line, name in enumerate(rows, start=2):
+        if name not in folders:
+            problems.append(f"{PARTICIPANTS_TSV}:{line}: participant {name!r} has no folder {LOGS / name}/")
+    if problems:
+        raise WorkflowError("\n".join(problems))
+    return table.set_index("participant", drop=False).sort_index()
+
+
+PARTICIPANTS = _read_participants()
+PARTICIPANT_IDS = PARTICIPANTS.index.tolist()
+SYNTHETIC = bool((PARTICIPANTS.get("synthetic", pd.Series(dtype=str)) == "yes").any())
+
+wildcard_constraints:
+    participant="|".join(map(lambda p: p.replace(".", r"\."), PARTICIPANT_IDS)) or "NONE",
+
+
+def settings(*sections):
+    """The named config sections as one shell-quoted JSON object (a job's --settings).
+
+    Passing only the sections a job uses means changing, say, the classifier's
+    gains does not rerun ingest.
+    """
+    return shlex.quote(json.dumps({k: config[k] for k in sections}, sort_keys=True))
+
+
+def participant_files(wildcards):
+    """Every log file of a participant, so editing or adding one reruns that participant only."""
+    from carefulness.io.layout import discover_trials
+
+    return [str(p) for p in discover_trials(LOGS, wildcards.participant)]
+
+
+def task_of(participant):
+    return PARTICIPANTS.loc[participant, "task"]
+
+
+def synthetic_flag(participant):
+    value = PARTICIPANTS.loc[participant, "synthetic"] if "synthetic" in PARTICIPANTS else "no"
+    return "--synthetic" if value == "yes" else "--no-synthetic"
+
+
+def repeat_option(flag, files):
+    """``--flag a --flag b``: a list of files for a CLI option that repeats."""
+    return " ".join(f"{flag} {shlex.quote(str(f))}" for f in files)
