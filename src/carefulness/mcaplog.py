@@ -334,8 +334,12 @@ def _trial_from(meta: Mapping[str, str], samples: bytes, where: str) -> Trial:
         synthetic=synthetic,
         meta={k[len("meta.") :]: v for k, v in meta.items() if k.startswith("meta.")},
     )
-    if trial.metadata() != dict(meta):
-        raise McapLogError(f"{where}: {TRIAL_METADATA} metadata inconsistent with the trial it describes")
+    # Keys present on both sides must agree (e.g. label vs condition, n_samples); keys only on one
+    # side are tolerated so that files stay readable when Trial.metadata() gains or drops a fact.
+    derived = trial.metadata()
+    bad = sorted(k for k in derived.keys() & meta.keys() if derived[k] != meta[k])
+    if bad:
+        raise McapLogError(f"{where}: {TRIAL_METADATA} metadata inconsistent in {bad}")
     return trial
 
 

@@ -148,7 +148,15 @@ def ingest_participant(
         # depend on where the logs folder is.
         trial = trial.with_(source_path=rel)
         out = out_dir / ident.object / ident.condition / f"{ident.trial}.mcap"
-        mcaplog.write_trial(trial, out, raw=path.read_bytes(), raw_name=path.name)
+        try:
+            mcaplog.write_trial(trial, out, raw=path.read_bytes(), raw_name=path.name)
+        except ValueError as err:  # e.g. times an MCAP log cannot hold
+            reason = f"{path}: cannot be stored as an MCAP trial: {err}"
+            if strict:
+                raise StrictModeError(reason) from None
+            base.status, base.reason = "rejected", reason
+            rows.append(base)
+            continue
         base.output = out.as_posix()
         rows.append(base)
     write_tsv(manifest, rows)
@@ -233,3 +241,66 @@ def collect(
     write_tsv(rejected_out, rejected)
     n = pl.read_parquet(summary_out).height if Path(summary_out).stat().st_size else 0
     return n, len(rejected)
+
+
+def _data_sha256(*arrays: Any) -> str:
+    import hashlib
+
+    import numpy as np
+
+    h = hashlib.sha256()
+    for a in arrays:
+        h.update(np.ascontiguousarray(a, dtype="<f8").tobytes())
+    return h.hexdigest()
+
+
+def fit_models(trials: str | Path, cfg: dict[str, Any], out_dir: str | Path) -> dict[str, Any]:
+    """Fit one SEDS model per label on the training split; write ``<out_dir>/<label>.json``.
+
+    The training split comes from the config (:mod:`carefulness.split`); the
+    number of components and the objective from ``models``. Returns a dict of
+    per-label fit facts (also stored in each model file's provenance).
+    """
+    import polars as pl
+
+    from carefulness.ds import SEDS, save_model, select_n_components_bic
+    from carefulness.split import TRAIN, split_expr
+    from carefulness.trial import LABELS
+
+    df = pl.read_parquet(trials).with_columns(split_expr(cfg))
+    train = df.filter((pl.col("split") == TRAIN) & pl.col("label").is_in(list(LABELS)))
+    out_dir = Path(out_dir)
+    seed = int(get(cfg, "seed"))
+    objective = get(cfg, "models.objective")
+    k_cfg = get(cfg, "models.n_components")
+    facts: dict[str, Any] = {}
+    for label in LABELS:
+        d = train.filter(pl.col("label") == label).sort(["participant", "object", "condition", "trial", "step"])
+        if d.height == 0:
+            raise ValueError(
+                f"no training trials with label {label!r}: check split.train in the config "
+                f"(participants {get(cfg, 'split.train.participants')}, objects {get(cfg, 'split.train.objects')})"
+            )
+        X = d["x"].to_numpy().reshape(-1, 1)
+        Xd = d["xdot"].to_numpy().reshape(-1, 1)
+        if k_cfg == "bic":
+            k, _table = select_n_components_bic(
+                X, Xd, range(1, int(get(cfg, "models.max_components")) + 1), objective=objective, random_state=seed
+            )
+        else:
+            k = int(k_cfg)
+        model = SEDS(n_components=k, objective=objective, random_state=seed).fit(X, Xd)
+        keys = sorted({f"{p}/{o}/{c}/{t}" for p, o, c, t in d.select("participant", "object", "condition", "trial").iter_rows()})
+        provenance = {
+            "label": label,
+            "training_trials": keys,
+            "n_trials": len(keys),
+            "n_samples": int(X.shape[0]),
+            "data_sha256": _data_sha256(X, Xd),
+            "split": {"participants": get(cfg, "split.train.participants"), "objects": get(cfg, "split.train.objects")},
+            "synthetic": bool(d["synthetic"].any()),
+            "seed": seed,
+        }
+        save_model(model, out_dir / f"{label}.json", provenance=provenance)
+        facts[label] = {"n_components": k, "n_trials": len(keys), "n_samples": int(X.shape[0])}
+    return facts
