@@ -1,0 +1,202 @@
+"""Tests of carefulness.record: one Rerun .rrd per trial, read back with the rerun CLI and SDK."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import polars as pl
+import pytest
+
+from carefulness.record import (
+    COLORS,
+    RobotTrack,
+    application_id_for,
+    compare_rrd,
+    read_rrd,
+    record_trial,
+    recording_id_for,
+    verify_rrd,
+)
+
+KEY = "p01/red_cup/full/3"
+N = 150
+
+BASE_ENTITIES = {
+    "/info", "/log", "/capture/path", "/capture/point", "/plots/x",
+    "/plots/xdot/measured", "/plots/xdot/f_careful", "/plots/xdot/f_not_careful",
+    "/plots/belief/paper_careful", "/plots/belief/paper_not_careful",
+}
+
+
+def make_steps(n: int = N, optional: bool = True) -> pl.DataFrame:
+    """A careful-looking trial: x decays to 0; b_careful rises from 0.5 (leader flips at step 0)."""
+    t = np.arange(n) / 120.0
+    x = 0.5 * np.exp(-3.0 * t)
+    b_c = np.clip(0.5 + 0.004 * (np.arange(n) - 10), 0.0, 1.0)
+    cols = {
+        "step": np.arange(n, dtype=np.int64) + 5,
+        "t": t, "x": x, "xdot": -1.5 * x,
+        "px": 0.3 + x, "py": 0.1 * t, "pz": np.full(n, 0.9),
+        "f_not_careful": -2.0 * x, "f_careful": -1.2 * x,
+        "b_not_careful": 1.0 - b_c, "b_careful": b_c,
+    }
+    if optional:
+        cols["p_careful_llr"] = np.linspace(0.5, 0.99, n)
+        cols["p_careful_baseline"] = np.linspace(0.5, 0.7, n)
+    return pl.DataFrame(cols)
+
+
+DECISIONS = {
+    "paper": {"label": "careful", "decision_step": 45, "decision_time_s": 40 / 120.0},
+    "llr": {"label": "careful", "decision_step": 30, "decision_time_s": None},
+    "baseline": {"label": "not_careful", "decision_step": None, "decision_time_s": None},
+}
+
+
+def make_robot(n_t: int = 40) -> RobotTrack:
+    rng = np.random.default_rng(0)
+    quat = np.tile([0.0, 0.0, 0.0, 1.0], (n_t, 3, 1))
+    return RobotTrack(
+        t=np.arange(n_t) * 0.01,
+        body_names=["link_1", "link_2", "gripper"],
+        body_pos=rng.normal(size=(n_t, 3, 3)),
+        body_quat=quat,
+        shapes=[
+            [("box", (0.05, 0.05, 0.1), (0.0, 0.0, 0.1))],
+            [("sphere", (0.06,), (0.0, 0.0, 0.0)), ("capsule", (0.04, 0.15), (0.0, 0.0, 0.2), (0.0, 0.0, 0.0, 1.0))],
+        ],
+        cup_pos=rng.normal(size=(n_t, 3)),
+        cup_quat=quat[:, 0],
+        joint_torque=rng.normal(size=(n_t, 7)),
+        gripper_tilt_deg=np.linspace(0.0, 12.0, n_t),
+        liquid=rng.normal(size=(n_t, 20, 3)),
+        time_offset_s=2.0,
+    )
+
+
+def chunks_of(path: Path, entity: str, component: str) -> list:
+    """Temporal record batches of ``entity`` holding ``component``."""
+    return [rb for e, rb in read_rrd(path) if e == entity and component in rb.schema.names]
+
+
+@pytest.fixture(scope="module")
+def rrd(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("rrd") / "p01" / "trial.rrd"
+    record_trial(path, trial_key=KEY, steps=make_steps(), decisions=DECISIONS, synthetic=True, title="demo")
+    return path
+
+
+@pytest.fixture(scope="module")
+def robot_rrd(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("rrd") / "robot.rrd"
+    record_trial(path, trial_key=KEY, steps=make_steps(optional=False), decisions=DECISIONS,
+                 synthetic=False, robot=make_robot())
+    return path
+
+
+def test_verifies_and_has_entities(rrd: Path) -> None:
+    entities = set(verify_rrd(rrd))
+    expected = BASE_ENTITIES | {
+        "/plots/belief/llr_careful", "/plots/belief/baseline_careful",
+        "/plots/belief/decision/paper", "/plots/belief/decision/llr",
+    }
+    assert expected <= entities
+    assert "/plots/belief/decision/baseline" not in entities  # undecided: no marker
+    assert len(entities - {"/__properties"}) <= 20
+    assert not any(p.name.endswith(".tmp.rrd") for p in rrd.parent.iterdir())
+
+
+def test_ids_and_blueprint(rrd: Path) -> None:
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(str(rrd))
+    (store,) = reader.recordings()
+    assert store.recording_id == recording_id_for(KEY)
+    assert store.application_id == application_id_for(KEY) == "carefulness:p01:red_cup:full:3"
+    (bp,) = reader.blueprints()
+    assert bp.application_id == store.application_id
+    bp_entities = {c.entity_path for c in reader.store(store=bp).stream()}
+    assert "/viewport" in bp_entities and "/time_panel" in bp_entities
+    assert sum(e.startswith("/view/") and e.count("/") == 2 for e in bp_entities) >= 5
+
+
+def test_scalar_values_and_timelines_round_trip(rrd: Path) -> None:
+    steps = make_steps()
+    (rb,) = chunks_of(rrd, "/plots/x", "Scalars:scalars")
+    values = np.array([v[0] for v in rb.column("Scalars:scalars").to_pylist()])
+    np.testing.assert_array_equal(values, steps["x"].to_numpy())
+    time_ns = rb.column("time").cast("int64").to_numpy()
+    np.testing.assert_allclose(time_ns * 1e-9, steps["t"].to_numpy(), atol=1e-9)
+    np.testing.assert_array_equal(rb.column("frame").to_numpy(), steps["step"].to_numpy())
+
+
+def test_point_coloured_by_leader_and_decision_markers(rrd: Path) -> None:
+    steps = make_steps()
+    (rb,) = chunks_of(rrd, "/capture/point", "Points3D:colors")
+    colors = np.array([c[0] for c in rb.column("Points3D:colors").to_pylist()], dtype=np.uint32)
+    rgb = lambda c: (c[0] << 24) | (c[1] << 16) | (c[2] << 8) | 255  # noqa: E731
+    b_c = steps["b_careful"].to_numpy()
+    assert colors[-1] == rgb(COLORS["careful"]) and b_c[-1] > 0.5
+    assert colors[0] == rgb(COLORS["not_careful"]) and b_c[0] < 0.5
+    (paper,) = chunks_of(rrd, "/plots/belief/decision/paper", "Scalars:scalars")
+    assert paper.column("frame").to_pylist() == [45]
+    assert paper.column("time").cast("int64").to_pylist()[0] == pytest.approx(40 / 120 * 1e9, abs=1)
+    assert paper.column("Scalars:scalars").to_pylist() == [[b_c[40]]]
+    (llr,) = chunks_of(rrd, "/plots/belief/decision/llr", "Scalars:scalars")
+    assert llr.column("time").cast("int64").to_pylist()[0] == pytest.approx(25 / 120 * 1e9, abs=1)
+
+
+def test_synthetic_note(rrd: Path, robot_rrd: Path) -> None:
+    (doc,) = chunks_of(rrd, "/info", "TextDocument:text")
+    assert "synthetic demo cohort" in doc.column("TextDocument:text").to_pylist()[0][0]
+    (log,) = chunks_of(rrd, "/log", "TextLog:text")
+    texts = [t[0] for t in log.column("TextLog:text").to_pylist()]
+    assert texts[0].startswith("Synthetic data") and any("paper decides careful at step 45" in t for t in texts)
+    (doc2,) = chunks_of(robot_rrd, "/info", "TextDocument:text")
+    assert "synthetic" not in doc2.column("TextDocument:text").to_pylist()[0][0].lower()
+
+
+def test_rewrite_is_same_data(rrd: Path, tmp_path: Path) -> None:
+    again = tmp_path / "again.rrd"
+    record_trial(again, trial_key=KEY, steps=make_steps(), decisions=DECISIONS, synthetic=True, title="demo")
+    assert compare_rrd(rrd, again)
+    from rerun.chunk import RrdReader
+
+    bp = [{c.entity_path for c in RrdReader(str(p)).store(store=RrdReader(str(p)).blueprints()[0]).stream()}
+          for p in (rrd, again)]
+    assert bp[0] == bp[1]  # deterministic view / container ids
+    other = tmp_path / "other.rrd"
+    record_trial(other, trial_key="p02/red_cup/empty/1", steps=make_steps(), decisions=DECISIONS, synthetic=True)
+    assert RrdReader(str(other)).recordings()[0].recording_id != recording_id_for(KEY)
+
+
+def test_robot_track(robot_rrd: Path) -> None:
+    robot = make_robot()
+    entities = set(verify_rrd(robot_rrd))
+    assert {"/robot/bodies/link_1", "/robot/bodies/link_2", "/robot/bodies/gripper", "/robot/cup",
+            "/robot/liquid", "/plots/robot/torque", "/plots/robot/tilt"} <= entities
+    assert "/plots/belief/llr_careful" not in entities
+    (tr,) = chunks_of(robot_rrd, "/robot/bodies/link_2", "Transform3D:translation")
+    np.testing.assert_allclose(np.array([v[0] for v in tr.column("Transform3D:translation").to_pylist()]),
+                               robot.body_pos[:, 1], rtol=1e-6)
+    np.testing.assert_allclose(tr.column("time").cast("int64").to_numpy() * 1e-9, robot.t + 2.0, atol=1e-9)
+    assert chunks_of(robot_rrd, "/robot/bodies/link_2", "Capsules3D:lengths")
+    assert chunks_of(robot_rrd, "/robot/bodies/link_2", "Ellipsoids3D:half_sizes")
+    (tau,) = chunks_of(robot_rrd, "/plots/robot/torque", "Scalars:scalars")
+    np.testing.assert_allclose(np.array(tau.column("Scalars:scalars").to_pylist()), robot.joint_torque)
+    (liq,) = chunks_of(robot_rrd, "/robot/liquid", "Points3D:positions")
+    assert [len(v) for v in liq.column("Points3D:positions").to_pylist()] == [20] * 40
+
+
+def test_bad_inputs(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match="lacks columns"):
+        record_trial(tmp_path / "a.rrd", trial_key=KEY, steps=make_steps().drop("xdot"), decisions={},
+                     synthetic=False)
+    with pytest.raises(ValueError, match="joint_torque"):
+        r = make_robot()
+        RobotTrack(**{**{k: getattr(r, k) for k in ("t", "body_names", "body_pos", "body_quat", "shapes",
+                                                     "cup_pos", "cup_quat", "gripper_tilt_deg")},
+                      "joint_torque": np.zeros((3, 7))})
+    assert not list(tmp_path.iterdir())
+    assert application_id_for("p 1/cup.v2/full/01") == "carefulness:p 1:cup_v2:full:01"
