@@ -22,7 +22,7 @@ from importlib import resources
 import mujoco
 import numpy as np
 
-from carefulness.robot.model import ARM_JOINTS, FLANGE_SITE, RobotModelError, build_arm_spec
+from carefulness.robot.model import ARM_JOINTS, FLANGE_SITE, RobotModelError, arm_mjcf
 
 __all__ = [
     "CUP",
@@ -42,7 +42,15 @@ GRIPPER_OPEN = 0.0
 GRIPPER_CLOSED = 255.0
 CUP_BODY = "cup"
 TABLE_TOP_Z = 0.40  # m, height of the table's top
-SHELF_TOP_Z = 0.52  # m, height of the shelf board's top
+SHELF_TOP_Z = 0.50  # m, height of the shelf's top
+#: Side-grasp orientation of the pinch site (world frame): approach (site z) along +x, fingers
+#: closing along world y (site y), site -x up. The cup stays upright while the tool keeps it.
+GRASP_ROT = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+#: Tool-frame axis that points up (world z) in the grasp orientation.
+TOOL_UP = GRASP_ROT.T @ np.array([0.0, 0.0, 1.0])
+DEFAULT_CUP_POS = (0.8, -0.15, TABLE_TOP_Z)  # m, cup base centre on the table
+DEFAULT_PLACE_POS = (0.8, 0.3, SHELF_TOP_Z)  # m, placing spot on the shelf
+READY_POS = np.array([0.65, 0.0, 0.65])  # m, tool position of the "ready" keyframe
 
 
 @dataclass(frozen=True)
@@ -99,9 +107,10 @@ class Scene:
         """Name of the controlled site: the gripper's pinch point, else the flange."""
         return TCP_SITE if self.with_gripper else FLANGE_SITE
 
-    def reset(self, data: mujoco.MjData, q: np.ndarray | None = None) -> None:
-        """Reset ``data`` to the home keyframe (or the arm configuration ``q`` [rad])."""
-        mujoco.mj_resetDataKeyframe(self.model, data, self.model.key("home").id)
+    def reset(self, data: mujoco.MjData, q: np.ndarray | None = None, key: str = "ready") -> None:
+        """Reset ``data`` to a keyframe ("ready": tool at READY_POS in GRASP_ROT; "home": the
+        yaml's home configuration), then set the arm configuration ``q`` [rad] if given."""
+        mujoco.mj_resetDataKeyframe(self.model, data, self.model.key(key).id)
         if q is not None:
             data.qpos[self.arm_qpos_adr] = q
         mujoco.mj_forward(self.model, data)
@@ -123,6 +132,56 @@ def gripper_spec() -> mujoco.MjSpec:
         # Mesh files are resolved against the model's directory at compile time.
         spec.meshdir = str(path / "assets")
     return spec
+
+
+def solve_ik(
+    model: mujoco.MjModel,
+    site: str,
+    pos: np.ndarray,
+    rot: np.ndarray,
+    q0: np.ndarray,
+    *,
+    iters: int = 1000,
+    tol: float = 1e-6,
+) -> np.ndarray:
+    """Arm configuration [rad] putting ``site`` at ``pos`` [m] with orientation ``rot`` (world).
+
+    Damped least squares on MuJoCo's site Jacobian from ``q0``, clamped to
+    the joint ranges. Raises
+    :class:`RobotModelError` when the pose is not reached (unreachable target).
+    """
+    data = mujoco.MjData(model)
+    qa = np.array([model.joint(j).qposadr[0] for j in ARM_JOINTS])
+    dof = np.array([model.joint(j).dofadr[0] for j in ARM_JOINTS])
+    rng = np.array([model.joint(j).range for j in ARM_JOINTS])
+    q = np.asarray(q0, float).copy()
+    sid = model.site(site).id
+    jacp, jacr = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+    err = np.inf
+    for _ in range(iters):
+        data.qpos[qa] = q
+        mujoco.mj_kinematics(model, data)
+        mujoco.mj_comPos(model, data)
+        R = data.site_xmat[sid].reshape(3, 3)
+        e_rot = np.zeros(3)
+        mujoco.mju_mat2Quat(qcur := np.zeros(4), R.ravel())
+        mujoco.mju_mat2Quat(qdes := np.zeros(4), np.asarray(rot, float).ravel())
+        mujoco.mju_subQuat(e_rot, qdes, qcur)  # body-frame error
+        e = np.concatenate([pos - data.site_xpos[sid], R @ e_rot])
+        err = float(np.linalg.norm(e))
+        if err < tol:
+            return q
+        mujoco.mj_jacSite(model, data, jacp, jacr, sid)
+        J = np.vstack([jacp[:, dof], jacr[:, dof]])
+        JJt = J @ J.T + 1e-3 * np.eye(6)
+        dq = J.T @ np.linalg.solve(JJt, e)
+        n = np.linalg.norm(dq)
+        dq *= min(1.0, 0.2 / max(n, 1e-12))
+        q = np.clip(q + dq, rng[:, 0] + 0.05, rng[:, 1] - 0.05)
+    raise RobotModelError(
+        f"inverse kinematics did not reach pos={np.round(pos, 3).tolist()} (residual {err:.2e});"
+        " choose a target inside the arm's workspace"
+    )
 
 
 def _add_box(body: mujoco.MjsBody, name: str, pos, half, rgba) -> None:
@@ -175,11 +234,11 @@ def build_scene(
     """Compile the workcell.
 
     ``cup_pos`` [m] is where the cup's base stands (default on the table at
-    (0.6, -0.2)); ``place_pos`` [m] marks the placing spot (default on the
-    shelf at (0.55, 0.25)), shown as a site ``place_target``. Both x-y
-    positions get snapped to the table or shelf top height when z is None.
+    (0.8, -0.15)); ``place_pos`` [m] marks the placing spot (default on the
+    shelf at (0.8, 0.3)), shown as a site ``place_target``.
     """
-    spec = build_arm_spec()
+    # Start from the MJCF text, as Pinocchio does, so both engines read the same numbers.
+    spec = mujoco.MjSpec.from_string(arm_mjcf())
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = 10.0
     world = spec.worldbody
@@ -190,13 +249,13 @@ def build_scene(
     spec.add_material(name="floor", textures=["", "grid"], texrepeat=[8, 8])
     world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[3, 3, 0.05], material="floor")
     world.add_light(name="sun", pos=[0, 0, 3], dir=[0, 0, -1])
-    # Table: top at TABLE_TOP_Z, spanning x in [0.35, 0.85], y in [-0.5, 0.1].
-    _add_box(world, "table", [0.6, -0.2, TABLE_TOP_Z / 2], [0.25, 0.3, TABLE_TOP_Z / 2], [0.55, 0.4, 0.3, 1])
-    # Shelf: a board at SHELF_TOP_Z on a block, x in [0.4, 0.7], y in [0.15, 0.45].
-    _add_box(world, "shelf", [0.55, 0.3, SHELF_TOP_Z / 2], [0.15, 0.15, SHELF_TOP_Z / 2], [0.35, 0.35, 0.4, 1])
+    # Table: top at TABLE_TOP_Z, spanning x in [0.6, 1.0], y in [-0.45, 0.05].
+    _add_box(world, "table", [0.8, -0.2, TABLE_TOP_Z / 2], [0.2, 0.25, TABLE_TOP_Z / 2], [0.55, 0.4, 0.3, 1])
+    # Shelf: a block with its top at SHELF_TOP_Z, x in [0.65, 0.95], y in [0.15, 0.45].
+    _add_box(world, "shelf", [0.8, 0.3, SHELF_TOP_Z / 2], [0.15, 0.15, SHELF_TOP_Z / 2], [0.35, 0.35, 0.4, 1])
 
-    cup_xyz = np.array(cup_pos if cup_pos is not None else (0.6, -0.2, TABLE_TOP_Z), float)
-    place_xyz = np.array(place_pos if place_pos is not None else (0.55, 0.3, SHELF_TOP_Z), float)
+    cup_xyz = np.array(cup_pos if cup_pos is not None else DEFAULT_CUP_POS, float)
+    place_xyz = np.array(place_pos if place_pos is not None else DEFAULT_PLACE_POS, float)
     if cup_xyz.shape != (3,) or place_xyz.shape != (3,) or not np.all(np.isfinite([*cup_xyz, *place_xyz])):
         raise RobotModelError("cup_pos and place_pos must be finite 3-vectors [m]")
     world.add_site(name="place_target", pos=list(place_xyz), size=[0.04, 0.001, 0], type=mujoco.mjtGeom.mjGEOM_CYLINDER,
@@ -205,6 +264,8 @@ def build_scene(
         add_cup(spec, cup_xyz, cup)
     if with_gripper:
         g = gripper_spec()
+        # The scene sets the gripper's contact options (elliptic cone, impratio 10) itself above,
+        # so attach finds no conflict.
         spec.attach(g, prefix=GRIPPER_PREFIX, site=spec.site(FLANGE_SITE))
         # The gripper's links against the arm's last links are not modelled.
         for a in ("link6", "link7"):
@@ -216,5 +277,9 @@ def build_scene(
     qpos[[model0.joint(j).qposadr[0] for j in ARM_JOINTS]] = np.asarray(key.qpos)[:7]
     key.qpos = list(qpos)
     key.ctrl = [0.0] * model0.nu
+    site = TCP_SITE if with_gripper else FLANGE_SITE
+    q_ready = solve_ik(model0, site, READY_POS, GRASP_ROT, np.array([0.0, 0.5, 0.0, -1.5, 0.0, 1.2, 0.0]))
+    qpos[[model0.joint(j).qposadr[0] for j in ARM_JOINTS]] = q_ready
+    spec.add_key(name="ready", qpos=list(qpos), ctrl=[0.0] * model0.nu)
     model = spec.compile()
     return Scene(spec, model, with_gripper)

@@ -1,0 +1,150 @@
+"""Task layer: smooth reference motions of the tool (x_d, xd_d, xdd_d) and the pick-and-place sequence.
+
+A motion is a list of :class:`Segment` s; each moves the tool's position along
+a minimum-jerk (quintic) profile between two points [m] in a duration [s]
+that depends on the handling mode (``ModeParams.duration_scale``: careful is
+slower), and holds a gripper command (0 open to 255 closed). The orientation
+reference is constant (the upright grasp orientation); the controller uses it
+only in modes that hold the orientation. World frame, SI units. No I/O.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from carefulness.robot.controller import ModeParams, TaskTarget
+
+__all__ = ["Segment", "TaskParams", "Trajectory", "min_jerk", "pick_and_place", "point_to_point"]
+
+
+def min_jerk(p0: np.ndarray, p1: np.ndarray, duration: float, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Minimum-jerk position [m], velocity [m/s], acceleration [m/s^2] at time ``t`` [s] (clamped to [0, T])."""
+    if duration <= 0:
+        return np.asarray(p1, float), np.zeros(3), np.zeros(3)
+    s = min(max(t / duration, 0.0), 1.0)
+    d = np.asarray(p1, float) - np.asarray(p0, float)
+    pos = 10 * s**3 - 15 * s**4 + 6 * s**5
+    vel = (30 * s**2 - 60 * s**3 + 30 * s**4) / duration
+    acc = (60 * s - 180 * s**2 + 120 * s**3) / duration**2
+    return p0 + pos * d, vel * d, acc * d
+
+
+@dataclass(frozen=True)
+class TaskParams:
+    """Timing and geometry of the task layer (SI units); the mode scales durations.
+
+    ``mean_speed`` [m/s] sets a segment's base duration from its length, never
+    below ``min_duration`` [s]; ``grip_time`` [s] is the pause while the gripper
+    closes or opens; ``grasp_height`` [m] is the grasp point above the cup's
+    base; ``approach_offset`` [m] is the stand-off behind the cup along -x;
+    ``lift`` [m] the lifting height.
+    """
+
+    mean_speed: float = 0.25
+    min_duration: float = 0.5
+    grip_time: float = 0.6
+    grasp_height: float = 0.055
+    approach_offset: float = 0.14
+    lift: float = 0.10
+    place_clearance: float = 0.004
+
+    def duration(self, distance: float, mode: ModeParams) -> float:
+        """Duration [s] of a segment of ``distance`` [m] in ``mode``."""
+        return max(self.min_duration, distance / self.mean_speed) * mode.duration_scale
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One straight minimum-jerk move of the tool from ``start`` to ``end`` [m] in ``duration`` [s],
+    with the gripper command ``gripper`` (0 open, 255 closed) held throughout.
+    ``orientation_required`` False lets a mode that leaves the orientation free do so here."""
+
+    name: str
+    start: np.ndarray
+    end: np.ndarray
+    duration: float
+    gripper: float
+    orientation_required: bool = True
+
+
+class Trajectory:
+    """Segments played back to back, with a constant orientation reference ``rot`` (3, 3)."""
+
+    def __init__(self, segments: list[Segment], rot: np.ndarray) -> None:
+        if not segments:
+            raise ValueError("a trajectory needs at least one segment")
+        self.segments = segments
+        self.rot = np.asarray(rot, float)
+        self._t0 = np.cumsum([0.0] + [s.duration for s in segments])
+
+    @property
+    def duration(self) -> float:
+        """Total duration [s]."""
+        return float(self._t0[-1])
+
+    def segment_at(self, t: float) -> int:
+        """Index of the segment active at time ``t`` [s] (the last one after the end)."""
+        i = int(np.searchsorted(self._t0, t, side="right")) - 1
+        return min(max(i, 0), len(self.segments) - 1)
+
+    def __call__(self, t: float) -> tuple[TaskTarget, float, str]:
+        """The tool target, gripper command and segment name at time ``t`` [s]."""
+        i = self.segment_at(t)
+        s = self.segments[i]
+        p, v, a = min_jerk(s.start, s.end, s.duration, t - self._t0[i])
+        target = TaskTarget(pos=p, vel=v, acc=a, rot=self.rot, orientation_required=s.orientation_required)
+        return target, s.gripper, s.name
+
+
+def point_to_point(
+    start: np.ndarray, goal: np.ndarray, rot: np.ndarray, mode: ModeParams, params: TaskParams | None = None,
+    gripper: float = 0.0,
+) -> Trajectory:
+    """A single minimum-jerk move from ``start`` to ``goal`` [m], timed by the mode."""
+    params = params or TaskParams()
+    start, goal = np.asarray(start, float), np.asarray(goal, float)
+    T = params.duration(float(np.linalg.norm(goal - start)), mode)
+    return Trajectory([Segment("move", start, goal, T, gripper, orientation_required=False)], rot)
+
+
+def pick_and_place(
+    start: np.ndarray,
+    cup_pos: np.ndarray,
+    place_pos: np.ndarray,
+    rot: np.ndarray,
+    mode: ModeParams,
+    params: TaskParams | None = None,
+    *,
+    open_cmd: float = 0.0,
+    close_cmd: float = 255.0,
+) -> Trajectory:
+    """The side-grasp pick and place: approach behind the cup, move in, close, lift, move above
+    the place, descend, open, retreat. ``cup_pos`` / ``place_pos`` [m] are base-centre points."""
+    p = params or TaskParams()
+    up = np.array([0.0, 0.0, 1.0])
+    back = np.array([-p.approach_offset, 0.0, 0.0])
+    grasp = np.asarray(cup_pos, float) + p.grasp_height * up
+    place = np.asarray(place_pos, float) + (p.grasp_height + p.place_clearance) * up
+    waypoints = [
+        ("approach", grasp + back, open_cmd),
+        ("move_in", grasp, open_cmd),
+        ("close", grasp, close_cmd),
+        ("lift", grasp + p.lift * up, close_cmd),
+        ("transfer", place + p.lift * up, close_cmd),
+        ("descend", place, close_cmd),
+        ("open", place, open_cmd),
+        ("retreat", place + back, open_cmd),
+    ]
+    segs: list[Segment] = []
+    here = np.asarray(start, float)
+    for name, there, cmd in waypoints:
+        if name in ("close", "open"):
+            T = p.grip_time
+        else:
+            T = p.duration(float(np.linalg.norm(there - here)), mode)
+        # Only the transport is left to the mode; grasping and releasing need the grasp orientation.
+        segs.append(Segment(name, here, there, T, cmd, orientation_required=name not in ("lift", "transfer")))
+        here = there
+    return Trajectory(segs, rot)

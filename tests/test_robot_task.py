@@ -1,0 +1,54 @@
+"""Task layer: minimum-jerk references and the pick-and-place sequence, one run in physics."""
+
+import numpy as np
+import pytest
+
+from _robot_sim import make_sim
+from carefulness.robot.controller import CAREFUL, NOT_CAREFUL, QPController
+from carefulness.robot.scene import DEFAULT_CUP_POS, DEFAULT_PLACE_POS, GRASP_ROT, GRIPPER_CLOSED
+from carefulness.robot.task import TaskParams, min_jerk, pick_and_place, point_to_point
+
+
+def test_min_jerk_boundary_conditions():
+    p0, p1 = np.zeros(3), np.array([0.3, -0.1, 0.2])
+    for t, want in ((0.0, p0), (2.0, p1), (5.0, p1)):
+        p, v, a = min_jerk(p0, p1, 2.0, t)
+        np.testing.assert_allclose(p, want)
+        np.testing.assert_allclose(v, 0.0, atol=1e-12)
+        np.testing.assert_allclose(a, 0.0, atol=1e-12)
+    p, v, _ = min_jerk(p0, p1, 2.0, 1.0)
+    np.testing.assert_allclose(p, (p0 + p1) / 2)
+    np.testing.assert_allclose(v, 1.875 * (p1 - p0) / 2.0)
+
+
+def test_careful_is_slower_and_params_are_arguments():
+    a, b = np.zeros(3), np.array([0.3, 0.0, 0.0])
+    assert point_to_point(a, b, GRASP_ROT, CAREFUL).duration > point_to_point(a, b, GRASP_ROT, NOT_CAREFUL).duration
+    fast = TaskParams(mean_speed=1.0, min_duration=0.1)
+    assert point_to_point(a, b, GRASP_ROT, CAREFUL, fast).duration < point_to_point(a, b, GRASP_ROT, CAREFUL).duration
+
+
+def test_pick_and_place_sequence():
+    traj = pick_and_place(np.zeros(3), np.array(DEFAULT_CUP_POS), np.array(DEFAULT_PLACE_POS), GRASP_ROT, CAREFUL)
+    names = [s.name for s in traj.segments]
+    assert names == ["approach", "move_in", "close", "lift", "transfer", "descend", "open", "retreat"]
+    assert [s.gripper for s in traj.segments][2:6] == [GRIPPER_CLOSED] * 4
+    for s0, s1 in zip(traj.segments, traj.segments[1:]):
+        np.testing.assert_allclose(s0.end, s1.start)  # continuous
+    target, grip, name = traj(traj.duration + 1.0)
+    np.testing.assert_allclose(target.pos, traj.segments[-1].end)
+
+
+@pytest.mark.parametrize("mode", [CAREFUL], ids=lambda m: m.name)
+def test_careful_pick_and_place_moves_the_cup_upright(mode):
+    sim = make_sim(with_cup=True)
+    start, _ = sim.tool()
+    traj = pick_and_place(start, np.array(DEFAULT_CUP_POS), np.array(DEFAULT_PLACE_POS), GRASP_ROT, mode)
+    ctrl = QPController(sim.dyn, mode, q_posture=sim.q)
+    log = sim.run(ctrl, lambda t: traj(t)[0], int((traj.duration + 0.3) * 1000), gripper_fn=lambda t: traj(t)[1])
+    cup = sim.data.body("cup")
+    assert log["fallback"] == 0
+    assert np.linalg.norm(cup.xpos[:2] - np.array(DEFAULT_PLACE_POS)[:2]) < 0.04
+    assert abs(cup.xpos[2] - DEFAULT_PLACE_POS[2]) < 0.01
+    assert cup.xmat.reshape(3, 3)[2, 2] > np.cos(np.radians(5))  # upright on the shelf
+    assert log["tilt"].max() < 5.0
