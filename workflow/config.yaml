@@ -36,8 +36,10 @@ ingest:
 kinematics:
   # Output rate of results/trials.parquet [Hz].
   rate_hz: 120.0
-  # A single-frame jump larger than this is a marker glitch [m].
+  # A jump larger than this away from and back to the path within
+  # glitch_frames frames is a marker glitch [m].
   glitch_jump_m: 0.05
+  glitch_frames: 2
   # Samples equal to the previous one for this many frames or more are frozen
   # marker output, treated as untracked.
   frozen_frames: 6
@@ -47,8 +49,15 @@ kinematics:
   # Motion segmentation: speed thresholds with hysteresis [m/s].
   onset_speed: 0.05
   offset_speed: 0.03
-  # Shortest reach kept [s].
+  # Shortest movement kept [s]; shorter ones are twitches.
   min_duration_s: 0.2
+  # Movements in the same direction separated by a pause shorter than this
+  # are one movement [s].
+  merge_gap_s: 0.15
+  # The reach is the earliest movement whose path length is at least this
+  # fraction of the longest movement's (a reach followed by a retraction of
+  # the same length keeps the reach).
+  main_fraction: 0.5
 
 # Which trials train the models; every other trial is the test set.
 # Default: the paper's: 3 participants with the red cup.

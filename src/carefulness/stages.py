@@ -176,12 +176,10 @@ def kinematics_participant(
     manifest row per trial (a trial the kinematics cannot use is rejected with
     the reason, never dropped).
     """
-    import dataclasses
-
     import polars as pl
 
     from carefulness import mcaplog
-    from carefulness.kinematics import KinematicsError, KinematicsParams, process_trial, summary_frame, trials_frame
+    from carefulness.kinematics import KinematicsError, KinematicsParams, summary_frame, trials_frame
 
     strict = bool(cfg.get("strict", False))
     rows: list[ManifestRow] = []
@@ -195,7 +193,7 @@ def kinematics_participant(
             params_by_task[trial.task] = KinematicsParams.from_config(cfg, trial.task)
         row = ManifestRow(r.participant, r.object, r.condition, r.trial, r.source, "kinematics", "accepted", "", "")
         try:
-            seg = process_trial(trial, **dataclasses.asdict(params_by_task[trial.task]))
+            seg = params_by_task[trial.task].process(trial)
         except KinematicsError as err:
             if strict:
                 raise StrictModeError(f"{r.source}: {err}") from None

@@ -44,16 +44,19 @@ properties:
   kinematics:
     type: object
     additionalProperties: false
-    required: [rate_hz, glitch_jump_m, frozen_frames, savgol_window_s, savgol_order, onset_speed, offset_speed, min_duration_s]
+    required: [rate_hz, glitch_jump_m, glitch_frames, frozen_frames, savgol_window_s, savgol_order, onset_speed, offset_speed, min_duration_s, merge_gap_s, main_fraction]
     properties:
       rate_hz: {type: number, exclusiveMinimum: 0}
       glitch_jump_m: {type: number, exclusiveMinimum: 0}
+      glitch_frames: {type: integer, minimum: 1, maximum: 10}
       frozen_frames: {type: integer, minimum: 2}
       savgol_window_s: {type: number, exclusiveMinimum: 0}
       savgol_order: {type: integer, minimum: 1, maximum: 5}
       onset_speed: {type: number, exclusiveMinimum: 0}
       offset_speed: {type: number, exclusiveMinimum: 0}
       min_duration_s: {type: number, minimum: 0}
+      merge_gap_s: {type: number, minimum: 0}
+      main_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
   split:
     type: object
     additionalProperties: false

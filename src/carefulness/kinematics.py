@@ -1,0 +1,937 @@
+"""Kinematics: from a raw :class:`~carefulness.trial.Trial` to the reach's ``(x, xdot)``.
+
+No file I/O happens here: functions take arrays or Trials and return arrays,
+a :class:`Segment` or a polars DataFrame.
+
+Pipeline (:func:`process_trial`), each step a small function:
+
+1. :func:`reject_frozen` and :func:`reject_glitches`: frozen marker output and
+   single-frame (by default also two-frame) jumps become NaN (untracked).
+2. :func:`fill_gaps`: leading/trailing untracked samples are trimmed; interior
+   runs of untracked samples no longer than ``max_gap_s`` are filled by a cubic
+   Hermite curve matching local fits on both sides; a longer gap raises
+   :class:`KinematicsError`.
+3. :func:`resample`: onto the uniform grid ``t0 + k / rate_hz`` [s].
+4. :func:`smooth`: Savitzky-Golay smoothing and first derivative, giving
+   position [m], velocity [m/s] and speed [m/s].
+5. :func:`find_episodes`, :func:`drop_twitches`, :func:`merge_episodes`,
+   :func:`select_reach`: motion segmentation with speed hysteresis; the rule
+   that picks *the* reach is documented in :func:`select_reach`.
+6. :func:`distance_to_target`: ``x = |p - target|`` [m] and
+   ``xdot = (p - target) . v / |p - target|`` [m/s] (negative while
+   approaching).
+
+Frames and units: positions are in metres in the capture system's global
+frame (the Trial's frame); times are in seconds; ``Segment.t`` counts from the
+reach onset, ``Segment.onset_time_s`` is the onset on the recording's clock.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+import polars as pl
+from scipy.interpolate import CubicSpline
+from scipy.signal import savgol_filter
+
+from carefulness.trial import Trial
+
+__all__ = [
+    "KinematicsError",
+    "Episode",
+    "Segment",
+    "KinematicsParams",
+    "reject_frozen",
+    "reject_glitches",
+    "fill_gaps",
+    "resample",
+    "savgol_window",
+    "smooth",
+    "find_episodes",
+    "merge_episodes",
+    "drop_twitches",
+    "select_reach",
+    "distance_to_target",
+    "process_trial",
+    "trials_frame",
+    "summary_frame",
+    "TRIALS_SCHEMA",
+    "SUMMARY_SCHEMA",
+]
+
+#: Target spec: ``"final"`` (the reach's own offset position) or a point [m].
+Target = str | Sequence[float] | np.ndarray
+
+
+class KinematicsError(ValueError):
+    """A trial cannot be made into a reach segment.
+
+    ``str(err)`` is ``<trial key>: <reason>``; ``time_s`` is the time on the
+    recording's clock [s] where the problem is, when there is one.
+    """
+
+    def __init__(self, key: str, reason: str, time_s: float | None = None) -> None:
+        self.key = key
+        self.reason = reason
+        self.time_s = time_s
+        super().__init__(f"{key or '<trial>'}: {reason}")
+
+
+# --------------------------------------------------------------------------
+# 1. glitches and frozen samples
+# --------------------------------------------------------------------------
+
+
+def _runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start (inclusive) and stop (exclusive) indices of the runs of True in a 1-D mask."""
+    d = np.diff(np.concatenate(([0], mask.astype(np.int8), [0])))
+    return np.flatnonzero(d == 1), np.flatnonzero(d == -1)
+
+
+def reject_frozen(position: np.ndarray, frozen_frames: int) -> tuple[np.ndarray, int]:
+    """Mark frozen marker output as untracked.
+
+    A sample is a *repeat* when all three coordinates equal the previous
+    sample's exactly. A run of ``frozen_frames`` or more consecutive repeats is
+    frozen output: the repeats become NaN, the first sample of the run (the
+    last genuine measurement) is kept. Shorter runs are left alone.
+
+    Args:
+        position: (N, 3) [m], NaN rows untracked (NaN never equals anything).
+        frozen_frames: fewest consecutive repeats that count as frozen (>= 1).
+
+    Returns:
+        A new (N, 3) array and the number of samples set to NaN.
+    """
+    p = np.array(position, dtype=np.float64, copy=True)
+    if p.shape[0] < 2 or frozen_frames < 1:
+        return p, 0
+    rep = np.all(p[1:] == p[:-1], axis=1)  # rep[i]: sample i+1 repeats sample i
+    starts, stops = _runs(rep)
+    long = (stops - starts) >= frozen_frames
+    n = 0
+    for a, b in zip(starts[long], stops[long]):
+        p[a + 1 : b + 1] = np.nan
+        n += int(b - a)
+    return p, n
+
+
+def reject_glitches(position: np.ndarray, jump_m: float, max_frames: int = 1) -> tuple[np.ndarray, int]:
+    """Mark marker glitches (short excursions that come back) as untracked.
+
+    A run of L consecutive tracked samples (L = 1 .. ``max_frames``; L = 1 is
+    the classic single-frame glitch) is a glitch when every sample of the run
+    is farther than ``jump_m`` [m] from its anchors, the samples just before
+    and just after the run, and the anchors vouch for each other:
+
+    - both anchors tracked: they are within ``jump_m`` of each other;
+    - one anchor untracked (the run borders a dropout or an end of the
+      recording, where re-acquisition glitches are common): the other anchor
+      is within ``jump_m`` of its own next neighbour away from the run.
+
+    Shorter runs are looked for first. A step that stays (anchors disagree) is
+    not a glitch, nor is any motion slower than ``jump_m`` per frame.
+
+    Args:
+        position: (N, 3) [m], NaN rows untracked.
+        jump_m: jump threshold [m] (Euclidean distance between samples).
+        max_frames: longest excursion removed [samples], >= 1.
+
+    Returns:
+        A new (N, 3) array and the number of samples set to NaN.
+    """
+    n = position.shape[0]
+    # two NaN rows of padding on each side make the recording's ends look like dropouts
+    pad = np.full((n + 4, 3), np.nan)
+    pad[2:-2] = position
+    total = 0
+    i = np.arange(2, n + 2)  # padded index of each candidate run's first sample
+
+    def dist(u: np.ndarray, v: np.ndarray) -> np.ndarray:
+        return np.sqrt(np.einsum("ij,ij->i", u - v, u - v))  # NaN when either is untracked
+
+    # per run length: two-anchor runs first, then one-anchor runs re-evaluated
+    # without them (so a two-frame glitch never serves as an anchor)
+    for L in range(1, max(1, int(max_frames)) + 1):
+        for one_sided in (False, True):
+            fin = np.isfinite(pad).all(axis=1)
+            j = i[: n - L + 1]  # runs pad[j .. j+L-1] inside the recording
+            a, b = pad[j - 1], pad[j + L]
+            far_a = np.ones(j.size, dtype=bool)
+            far_b = np.ones(j.size, dtype=bool)
+            tracked = np.ones(j.size, dtype=bool)
+            for k in range(L):
+                m = pad[j + k]
+                tracked &= fin[j + k]
+                far_a &= dist(m, a) > jump_m
+                far_b &= dist(m, b) > jump_m
+            if one_sided:
+                left = ~fin[j + L] & (dist(a, pad[j - 2]) <= jump_m) & far_a
+                right = ~fin[j - 1] & (dist(b, pad[j + L + 1]) <= jump_m) & far_b
+                hit = tracked & (left | right)
+            else:
+                hit = tracked & (dist(a, b) <= jump_m) & far_a & far_b
+            starts = j[hit]
+            if starts.size:
+                rows = np.unique((starts[:, None] + np.arange(L)).ravel())
+                pad[rows] = np.nan
+                total += int(rows.size)
+    return pad[2:-2].copy(), total
+
+
+# --------------------------------------------------------------------------
+# 2. gaps
+# --------------------------------------------------------------------------
+
+
+#: Shortest tracked run kept at either end of a recording when a dropout separates it [samples].
+_MIN_FRAGMENT = 4
+
+
+def fill_gaps(
+    t: np.ndarray,
+    position: np.ndarray,
+    max_gap_s: float,
+    nominal_dt_s: float,
+    *,
+    fit_window_s: float = 0.1,
+    key: str = "",
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Trim leading/trailing untracked samples and fill interior gaps.
+
+    Trimmed too: a run of fewer than 4 tracked samples at either end that a
+    dropout separates from the rest (it can be neither checked for glitches
+    nor differentiated).
+
+    A gap is the stretch between two consecutive tracked samples; its length
+    is the time without data, ``t_next - t_prev - nominal_dt_s`` [s] (for a
+    uniform capture: number of missing frames x frame period). It covers both
+    NaN rows and rows missing from the file. Untracked rows inside gaps of at
+    most ``max_gap_s`` are filled by a cubic Hermite curve whose end positions
+    and velocities come from quadratic least-squares fits to the tracked
+    samples within ``fit_window_s`` [s] on each side (robust to marker noise,
+    unlike an interpolating spline, whose end slopes follow the noise).
+
+    Args:
+        t: (N,) capture times [s], strictly increasing.
+        position: (N, 3) [m], NaN rows untracked.
+        max_gap_s: longest gap filled [s].
+        nominal_dt_s: capture frame period [s].
+        fit_window_s: one-sided fit window for the gap's end conditions [s].
+        key: trial key, for error messages.
+
+    Returns:
+        ``(t, position, n_interpolated)``: the trimmed times and positions
+        (no NaN left) and the number of rows filled.
+
+    Raises:
+        KinematicsError: fewer than 2 tracked samples, or a gap longer than
+            ``max_gap_s`` (the message gives the gap's start time and length).
+    """
+    t = np.asarray(t, dtype=np.float64)
+    ok = np.isfinite(position).all(axis=1)
+    r0, r1 = _runs(ok)
+    if r0.size == 0 or int((r1 - r0).sum()) < 2:
+        raise KinematicsError(key, f"only {int(ok.sum())} tracked sample(s)")
+    # end fragments: fewer than 4 tracked samples cut off by a dropout carry no
+    # velocity and cannot be checked for glitches; they are trimmed with the ends
+    first, last = 0, r0.size - 1
+    while first < last and r1[first] - r0[first] < _MIN_FRAGMENT:
+        first += 1
+    while last > first and r1[last] - r0[last] < _MIN_FRAGMENT:
+        last -= 1
+    lo, hi = int(r0[first]), int(r1[last])
+    if hi - lo < 2:
+        raise KinematicsError(key, f"only {hi - lo} tracked sample(s)")
+    t, p, ok = t[lo:hi], np.array(position[lo:hi], dtype=np.float64), ok[lo:hi]
+    tv = t[ok]
+    missing = np.diff(tv) - nominal_dt_s
+    worst = int(np.argmax(missing))
+    if missing[worst] > max_gap_s + 1e-9:
+        raise KinematicsError(
+            key,
+            f"gap of {missing[worst]:.3f} s without tracking after t = {tv[worst]:.3f} s "
+            f"(longest interpolated: {max_gap_s:.3f} s)",
+            time_s=float(tv[worst]),
+        )
+    holes = ~ok
+    n = int(holes.sum())
+    if n:
+        pv = p[ok]
+        a_run, b_run = _runs(holes)
+        for a, b in zip(a_run, b_run):  # holes a..b-1; a-1 and b are tracked
+            j0 = int(np.searchsorted(tv, t[a - 1]))  # index of sample a-1 among the tracked
+            p0, v0 = _edge_fit(tv, pv, j0, fit_window_s, side=-1)
+            p1, v1 = _edge_fit(tv, pv, j0 + 1, fit_window_s, side=+1)
+            chord = (p1 - p0) / (t[b] - t[a - 1])
+            p[a:b] = _hermite(t[a - 1], p0, chord if v0 is None else v0, t[b], p1, chord if v1 is None else v1, t[a:b])
+    return t, p, n
+
+
+def _edge_fit(
+    tv: np.ndarray, pv: np.ndarray, j: int, window_s: float, side: int
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Position [m] and velocity [m/s] at tracked sample j, from a quadratic
+    least-squares fit to the tracked samples within ``window_s`` of it on one
+    side (side=-1: j and before; +1: j and after). With fewer than 4 such
+    samples the velocity would follow the noise: it is None (the caller uses
+    the chord across the gap) and the position is the sample itself."""
+    if side < 0:
+        lo = int(np.searchsorted(tv, tv[j] - window_s - 1e-12))
+        sel = slice(lo, j + 1)
+    else:
+        hi = int(np.searchsorted(tv, tv[j] + window_s + 1e-12, side="right"))
+        sel = slice(j, hi)
+    tt = tv[sel] - tv[j]
+    if tt.size < 4:
+        return pv[j].copy(), None
+    A = np.vander(tt, 3, increasing=True)  # columns 1, tt, tt^2
+    coef, *_ = np.linalg.lstsq(A, pv[sel], rcond=None)
+    return coef[0], coef[1]
+
+
+def _hermite(
+    t0: float, p0: np.ndarray, v0: np.ndarray, t1: float, p1: np.ndarray, v1: np.ndarray, tq: np.ndarray
+) -> np.ndarray:
+    """Cubic Hermite curve from (p0, v0) at t0 to (p1, v1) at t1, evaluated at tq."""
+    h = t1 - t0
+    s = ((tq - t0) / h)[:, None]
+    s2, s3 = s * s, s * s * s
+    return (
+        (2 * s3 - 3 * s2 + 1) * p0
+        + (s3 - 2 * s2 + s) * h * v0
+        + (-2 * s3 + 3 * s2) * p1
+        + (s3 - s2) * h * v1
+    )
+
+
+# --------------------------------------------------------------------------
+# 3. resampling
+# --------------------------------------------------------------------------
+
+
+def resample(t: np.ndarray, position: np.ndarray, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """Resample onto the uniform grid ``t[0] + k / rate_hz``, ``k = 0..K``.
+
+    ``K = floor((t[-1] - t[0]) * rate_hz)`` (with a 1e-6 sample tolerance), so
+    the grid never extends past the data. When the input already lies on that
+    grid (within 1e-6 of a sample period) the positions are returned as they
+    are; otherwise a not-a-knot cubic spline (linear below 4 samples) is used.
+
+    Args:
+        t: (N,) times [s], strictly increasing, no NaN.
+        position: (N, 3) [m], no NaN.
+        rate_hz: output rate [Hz].
+
+    Returns:
+        ``(t_uniform, position_uniform)``.
+    """
+    t = np.asarray(t, dtype=np.float64)
+    dt = 1.0 / rate_hz
+    k = int(np.floor((t[-1] - t[0]) * rate_hz + 1e-6))
+    grid = t[0] + np.arange(k + 1, dtype=np.float64) * dt
+    if grid.size == t.size and np.all(np.abs(t - grid) <= 1e-6 * dt):
+        return grid, np.array(position, dtype=np.float64)
+    if t.size >= 4:
+        out = CubicSpline(t, position, axis=0)(grid)
+    else:
+        out = np.column_stack([np.interp(grid, t, position[:, j]) for j in range(3)])
+    return grid, out
+
+
+# --------------------------------------------------------------------------
+# 4. smoothing
+# --------------------------------------------------------------------------
+
+
+def savgol_window(window_s: float, rate_hz: float, order: int) -> int:
+    """Savitzky-Golay window length in samples: ``round(window_s * rate_hz)``
+    made odd (even lengths go up by one) and at least ``order + 1`` rounded up to odd."""
+    n = int(round(window_s * rate_hz))
+    if n % 2 == 0:
+        n += 1
+    least = order + 2 if order % 2 == 1 else order + 1
+    return max(n, least, 3)
+
+
+def smooth(
+    position: np.ndarray, rate_hz: float, window_s: float, order: int, *, key: str = ""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Savitzky-Golay smoothing and differentiation of a uniformly sampled path.
+
+    Args:
+        position: (N, 3) [m] on a uniform grid at ``rate_hz``.
+        rate_hz: sample rate [Hz].
+        window_s: window length [s] (see :func:`savgol_window`).
+        order: polynomial order.
+        key: trial key, for error messages.
+
+    Returns:
+        ``(position, velocity, speed)``: smoothed (N, 3) [m], its derivative
+        (N, 3) [m/s] in the same frame, and ``|velocity|`` (N,) [m/s].
+        Edges use ``mode="interp"`` (polynomial fit to the edge window).
+
+    Raises:
+        KinematicsError: fewer samples than the window.
+    """
+    w = savgol_window(window_s, rate_hz, order)
+    if position.shape[0] < w:
+        raise KinematicsError(key, f"{position.shape[0]} samples after cleaning, fewer than the {w}-sample smoothing window")
+    p = savgol_filter(position, w, order, deriv=0, axis=0, mode="interp")
+    v = savgol_filter(position, w, order, deriv=1, delta=1.0 / rate_hz, axis=0, mode="interp")
+    return p, v, np.sqrt(np.einsum("ij,ij->i", v, v))
+
+
+# --------------------------------------------------------------------------
+# 5. segmentation
+# --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One movement episode on the resampled grid.
+
+    ``start`` is the first sample with speed >= onset_speed (0 when the
+    recording starts moving); ``stop`` is the first later sample with speed <
+    offset_speed, or the last sample when the recording ends moving
+    (``open_end``). Both inclusive. ``path_length`` [m] is the smoothed path's
+    length from start to stop, ``displacement`` (3,) [m] its net displacement.
+    """
+
+    start: int
+    stop: int
+    open_start: bool
+    open_end: bool
+    path_length: float
+    displacement: tuple[float, float, float]
+
+
+def _moving(speed: np.ndarray, onset_speed: float, offset_speed: float) -> np.ndarray:
+    """Hysteresis state per sample: moving from the first sample with speed >=
+    onset_speed until the first sample with speed < offset_speed (that sample
+    is not moving). Initial state: moving iff speed[0] >= onset_speed."""
+    n = speed.size
+    on = speed >= onset_speed
+    off = speed < offset_speed
+    event = np.where(on, 1, np.where(off, 0, -1)).astype(np.int8)
+    last = np.where(event >= 0, np.arange(n), -1)
+    last = np.maximum.accumulate(last)
+    state = np.zeros(n, dtype=bool)
+    seen = last >= 0
+    state[seen] = event[last[seen]] == 1
+    return state
+
+
+def _episode(position: np.ndarray, a: int, b: int, open_start: bool, open_end: bool, steps: np.ndarray) -> Episode:
+    d = position[b] - position[a]
+    return Episode(
+        start=a,
+        stop=b,
+        open_start=open_start,
+        open_end=open_end,
+        path_length=float(steps[a:b].sum()),
+        displacement=(float(d[0]), float(d[1]), float(d[2])),
+    )
+
+
+def find_episodes(
+    position: np.ndarray, speed: np.ndarray, onset_speed: float, offset_speed: float
+) -> list[Episode]:
+    """Movement episodes by speed hysteresis (see :class:`Episode`), in time order.
+
+    ``open_start`` is set when an episode starts at sample 0 with speed >=
+    onset_speed (the recording starts mid-movement); ``open_end`` when it
+    reaches the last sample without speed falling under offset_speed.
+    """
+    n = speed.size
+    moving = _moving(speed, onset_speed, offset_speed)
+    starts, stops = _runs(moving)  # stops: first non-moving sample, or n
+    steps = np.linalg.norm(np.diff(position, axis=0), axis=1)
+    return [
+        _episode(position, int(a), int(min(b, n - 1)), bool(a == 0), bool(b == n), steps)
+        for a, b in zip(starts, stops)
+    ]
+
+
+def merge_episodes(
+    episodes: Sequence[Episode], position: np.ndarray, rate_hz: float, merge_gap_s: float
+) -> list[Episode]:
+    """Merge consecutive episodes across short dips in the same direction.
+
+    Episodes ``e1`` then ``e2`` merge when the dip between them,
+    ``(e2.start - e1.stop) / rate_hz`` [s], is at most ``merge_gap_s`` *and*
+    their net displacements point the same way (positive dot product). A
+    short stop followed by a reversal (reach, then retract) is not merged.
+    """
+    if not episodes:
+        return []
+    steps = np.linalg.norm(np.diff(position, axis=0), axis=1)
+    out = [episodes[0]]
+    for e in episodes[1:]:
+        prev = out[-1]
+        dip_s = (e.start - prev.stop) / rate_hz
+        if dip_s <= merge_gap_s + 1e-9 and float(np.dot(prev.displacement, e.displacement)) > 0.0:
+            out[-1] = _episode(position, prev.start, e.stop, prev.open_start, e.open_end, steps)
+        else:
+            out.append(e)
+    return out
+
+
+def drop_twitches(episodes: Sequence[Episode], rate_hz: float, min_duration_s: float) -> list[Episode]:
+    """The episodes lasting at least ``min_duration_s`` [s], ``(stop - start) / rate_hz``.
+
+    Shorter ones are twitches (noise bursts, the jolt when the receiver takes
+    the cup, an undetected glitch): they are neither merged nor selected.
+    """
+    return [e for e in episodes if (e.stop - e.start) / rate_hz >= min_duration_s - 1e-9]
+
+
+def select_reach(episodes: Sequence[Episode], main_fraction: float = 0.5) -> int:
+    """Index of the reach among ``episodes``: the segmentation rule.
+
+    The full rule, as applied by :func:`process_trial`:
+
+    1. episodes by speed hysteresis (:func:`find_episodes`): onset when the
+       speed reaches ``onset_speed``, offset at the first later sample under
+       ``offset_speed``;
+    2. twitches shorter than ``min_duration_s`` are dropped (:func:`drop_twitches`);
+    3. the rest merge across dips of at most ``merge_gap_s`` that keep the
+       direction of motion (:func:`merge_episodes`);
+    4. the reach is the *earliest* episode whose path length is at least
+       ``main_fraction`` times the longest one's (this function).
+       ``main_fraction = 1`` selects the longest (ties: the earliest); the
+       default 0.5 prefers the first substantial movement, so a reach followed
+       by an equally long retraction, or several similar reaches in one
+       recording, give the first one rather than whichever is a hair longer.
+
+    Returns -1 for no episodes.
+    """
+    if not episodes:
+        return -1
+    longest = max(e.path_length for e in episodes)
+    for i, e in enumerate(episodes):
+        if e.path_length >= main_fraction * longest:
+            return i
+    return int(np.argmax([e.path_length for e in episodes]))  # pragma: no cover  (fraction > 1)
+
+
+# --------------------------------------------------------------------------
+# 6. x and xdot
+# --------------------------------------------------------------------------
+
+
+def distance_to_target(
+    position: np.ndarray, velocity: np.ndarray, target: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Distance to the target and its time derivative.
+
+    ``x = |p - target|`` [m]; ``xdot = (p - target) . v / x`` [m/s], negative
+    while approaching. Where ``x == 0`` (the target is the sample itself)
+    ``xdot`` takes its limit along an approach, ``-|v|``.
+    """
+    d = position - target
+    x = np.sqrt(np.einsum("ij,ij->i", d, d))
+    dot = np.einsum("ij,ij->i", d, velocity)
+    zero = x <= 1e-12
+    xdot = np.divide(dot, x, out=np.zeros_like(x), where=~zero)
+    if zero.any():
+        xdot[zero] = -np.sqrt(np.einsum("ij,ij->i", velocity[zero], velocity[zero]))
+    return x, xdot
+
+
+# --------------------------------------------------------------------------
+# the whole chain
+# --------------------------------------------------------------------------
+
+
+@dataclass(eq=False)
+class Segment:
+    """The reach of one trial, on a uniform grid at ``rate_hz``.
+
+    Arrays (length M = offset_index - onset_index + 1):
+        t: time since onset [s], ``k / rate_hz``.
+        position: smoothed tracked point [m], (M, 3), capture frame.
+        velocity: its Savitzky-Golay derivative [m/s], (M, 3), capture frame.
+        speed: ``|velocity|`` [m/s].
+        x: distance to ``target`` [m], >= 0.
+        xdot: d x / dt [m/s], negative while approaching.
+
+    Scalars:
+        onset_index, offset_index: onset and offset (inclusive) on the
+            resampled grid of the cleaned recording (grid index 0 = first
+            tracked sample).
+        onset_time_s, offset_time_s: the same on the recording's clock [s].
+        rate_hz: grid rate [Hz].
+        target: target point [m], (3,), capture frame.
+        started_mid_reach: the recording starts moving (onset = first sample).
+        ended_mid_reach: the recording ends moving (offset = last sample).
+        ran_on: another episode (>= min_duration_s) follows the offset.
+        n_episodes: movement episodes of at least min_duration_s, after merging.
+        n_glitches, n_frozen: raw samples removed as glitches / frozen output.
+        n_interpolated: raw rows filled by gap interpolation.
+        recording_duration_s: duration of the cleaned, trimmed recording [s].
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    speed: np.ndarray
+    x: np.ndarray
+    xdot: np.ndarray
+    onset_index: int
+    offset_index: int
+    onset_time_s: float
+    offset_time_s: float
+    rate_hz: float
+    target: np.ndarray
+    started_mid_reach: bool
+    ended_mid_reach: bool
+    ran_on: bool
+    n_episodes: int
+    n_glitches: int
+    n_frozen: int
+    n_interpolated: int
+    recording_duration_s: float
+
+    @property
+    def n_steps(self) -> int:
+        return int(self.t.size)
+
+    @property
+    def duration_s(self) -> float:
+        """Onset to offset [s]."""
+        return float(self.t[-1])
+
+    @property
+    def peak_speed(self) -> float:
+        """Largest speed in the segment [m/s]."""
+        return float(self.speed.max())
+
+    @property
+    def path_length(self) -> float:
+        """Length of the smoothed path from onset to offset [m]."""
+        return float(np.linalg.norm(np.diff(self.position, axis=0), axis=1).sum())
+
+    @property
+    def reach_distance(self) -> float:
+        """x at onset [m]."""
+        return float(self.x[0])
+
+
+def _target_array(target: Target, key: str) -> np.ndarray | None:
+    """None for "final", else a (3,) float array."""
+    if isinstance(target, str):
+        if target != "final":
+            raise KinematicsError(key, f"target must be 'final' or [x, y, z], got {target!r}")
+        return None
+    a = np.asarray(target, dtype=np.float64).reshape(-1)
+    if a.shape != (3,) or not np.isfinite(a).all():
+        raise KinematicsError(key, f"target must be 'final' or 3 finite numbers [m], got {target!r}")
+    return a
+
+
+def process_trial(
+    trial: Trial,
+    *,
+    target: Target,
+    rate_hz: float,
+    glitch_jump_m: float,
+    frozen_frames: int,
+    savgol_window_s: float,
+    savgol_order: int,
+    onset_speed: float,
+    offset_speed: float,
+    min_duration_s: float,
+    max_gap_s: float,
+    glitch_frames: int = 2,
+    merge_gap_s: float = 0.15,
+    main_fraction: float = 0.5,
+) -> Segment:
+    """Raw trial -> the reach's :class:`Segment` (see the module docstring).
+
+    Args:
+        trial: raw samples (t [s], position [m] with NaN rows, rate_hz).
+        target: ``"final"`` (the reach's offset position, handovers) or a
+            fixed point [x, y, z] [m] in the capture frame (pick and place).
+        rate_hz: output grid rate [Hz].
+        glitch_jump_m: glitch jump threshold [m] (:func:`reject_glitches`).
+        glitch_frames: longest glitch removed [samples] (:func:`reject_glitches`).
+        frozen_frames: fewest exact repeats that are frozen (:func:`reject_frozen`).
+        savgol_window_s, savgol_order: Savitzky-Golay window [s] and order.
+        onset_speed, offset_speed: hysteresis thresholds [m/s], onset >= offset.
+        min_duration_s: shortest reach kept [s].
+        max_gap_s: longest untracked stretch interpolated [s].
+        merge_gap_s: longest same-direction dip merged [s] (:func:`merge_episodes`).
+        main_fraction: reach selection rule (:func:`select_reach`).
+
+    Raises:
+        KinematicsError: the trial has no usable reach (too few samples, long
+            gap, no movement, reach shorter than ``min_duration_s``, bad target).
+    """
+    key = trial.id.key
+    if not (onset_speed >= offset_speed > 0):
+        raise KinematicsError(key, f"need onset_speed >= offset_speed > 0, got {onset_speed}, {offset_speed}")
+    if rate_hz <= 0:
+        raise KinematicsError(key, f"rate_hz must be > 0, got {rate_hz}")
+    tgt = _target_array(target, key)
+    t_raw = trial.t
+    if t_raw.size < 2:
+        raise KinematicsError(key, f"only {t_raw.size} sample(s)")
+    if not np.all(np.isfinite(t_raw)) or np.any(np.diff(t_raw) <= 0):
+        raise KinematicsError(key, "sample times are not finite and strictly increasing")
+    if trial.rate_hz and np.isfinite(trial.rate_hz) and trial.rate_hz > 0:
+        nominal_dt = 1.0 / float(trial.rate_hz)
+    else:
+        nominal_dt = float(np.median(np.diff(t_raw)))
+
+    p, n_frozen = reject_frozen(trial.position, frozen_frames)
+    p, n_glitches = reject_glitches(p, glitch_jump_m, glitch_frames)
+    t, p, n_interp = fill_gaps(t_raw, p, max_gap_s, nominal_dt, key=key)
+    tg, pg = resample(t, p, rate_hz)
+    ps, vs, speed = smooth(pg, rate_hz, savgol_window_s, savgol_order, key=key)
+
+    found = find_episodes(ps, speed, onset_speed, offset_speed)
+    if not found:
+        raise KinematicsError(key, f"no movement: speed never reaches onset_speed = {onset_speed} m/s "
+                                   f"(peak {float(speed.max()):.3f} m/s)")
+    kept = drop_twitches(found, rate_hz, min_duration_s)
+    if not kept:
+        longest = max(found, key=lambda e: e.stop - e.start)
+        raise KinematicsError(
+            key,
+            f"no reach of at least min_duration_s = {min_duration_s} s "
+            f"(longest movement {(longest.stop - longest.start) / rate_hz:.3f} s at t = {tg[longest.start]:.3f} s)",
+            time_s=float(tg[longest.start]),
+        )
+    eps = merge_episodes(kept, ps, rate_hz, merge_gap_s)
+    i = select_reach(eps, main_fraction)
+    e = eps[i]
+    a, b = e.start, e.stop
+    pos, vel = ps[a : b + 1].copy(), vs[a : b + 1].copy()
+    tgt = pos[-1].copy() if tgt is None else tgt
+    x, xdot = distance_to_target(pos, vel, tgt)
+    return Segment(
+        t=np.arange(b - a + 1, dtype=np.float64) / rate_hz,
+        position=pos,
+        velocity=vel,
+        speed=speed[a : b + 1].copy(),
+        x=x,
+        xdot=xdot,
+        onset_index=a,
+        offset_index=b,
+        onset_time_s=float(tg[a]),
+        offset_time_s=float(tg[b]),
+        rate_hz=float(rate_hz),
+        target=tgt,
+        started_mid_reach=e.open_start,
+        ended_mid_reach=e.open_end,
+        ran_on=i < len(eps) - 1,
+        n_episodes=len(eps),
+        n_glitches=n_glitches,
+        n_frozen=n_frozen,
+        n_interpolated=n_interp,
+        recording_duration_s=float(tg[-1] - tg[0]),
+    )
+
+
+@dataclass(frozen=True)
+class KinematicsParams:
+    """All parameters of :func:`process_trial` (units as there)."""
+
+    target: str | tuple[float, float, float]
+    rate_hz: float
+    glitch_jump_m: float
+    frozen_frames: int
+    savgol_window_s: float
+    savgol_order: int
+    onset_speed: float
+    offset_speed: float
+    min_duration_s: float
+    max_gap_s: float
+    glitch_frames: int = 2
+    merge_gap_s: float = 0.15
+    main_fraction: float = 0.5
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any], task: str) -> "KinematicsParams":
+        """Read ``kinematics.*``, ``ingest.max_gap_s`` and ``tasks[task].target``.
+
+        Raises:
+            ValueError: unknown task, or a missing / malformed key.
+        """
+        tasks = cfg.get("tasks") or {}
+        if task not in tasks:
+            raise ValueError(f"config: unknown task {task!r} (tasks: {sorted(tasks)})")
+        raw_target = tasks[task].get("target")
+        if raw_target == "final":
+            target: str | tuple[float, float, float] = "final"
+        else:
+            try:
+                vals = tuple(float(v) for v in raw_target)  # type: ignore[union-attr]
+            except TypeError as err:
+                raise ValueError(f"config: tasks.{task}.target must be 'final' or [x, y, z], got {raw_target!r}") from err
+            if len(vals) != 3:
+                raise ValueError(f"config: tasks.{task}.target must have 3 coordinates, got {raw_target!r}")
+            target = (vals[0], vals[1], vals[2])
+        k = cfg.get("kinematics") or {}
+        try:
+            return cls(
+                target=target,
+                rate_hz=float(k["rate_hz"]),
+                glitch_jump_m=float(k["glitch_jump_m"]),
+                frozen_frames=int(k["frozen_frames"]),
+                savgol_window_s=float(k["savgol_window_s"]),
+                savgol_order=int(k["savgol_order"]),
+                onset_speed=float(k["onset_speed"]),
+                offset_speed=float(k["offset_speed"]),
+                min_duration_s=float(k["min_duration_s"]),
+                max_gap_s=float(cfg["ingest"]["max_gap_s"]),
+                glitch_frames=int(k["glitch_frames"]),
+                merge_gap_s=float(k["merge_gap_s"]),
+                main_fraction=float(k["main_fraction"]),
+            )
+        except KeyError as err:
+            raise ValueError(f"config: missing key {err.args[0]!r} for kinematics") from err
+
+    def as_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments for :func:`process_trial`."""
+        return asdict(self)
+
+    def process(self, trial: Trial) -> Segment:
+        """``process_trial(trial, **self.as_kwargs())``."""
+        return process_trial(trial, **self.as_kwargs())
+
+
+# --------------------------------------------------------------------------
+# tables
+# --------------------------------------------------------------------------
+
+_ID_SCHEMA: dict[str, pl.DataType] = {
+    "participant": pl.String(),
+    "object": pl.String(),
+    "condition": pl.String(),
+    "trial": pl.String(),
+    "label": pl.String(),
+    "task": pl.String(),
+    "synthetic": pl.Boolean(),
+}
+_SORT = ["participant", "object", "condition", "trial"]
+
+#: Column names and dtypes of :func:`trials_frame`.
+TRIALS_SCHEMA: dict[str, pl.DataType] = {
+    **_ID_SCHEMA,
+    "step": pl.Int32(),
+    **{c: pl.Float64() for c in ("t", "x", "xdot", "px", "py", "pz", "vx", "vy", "vz", "speed")},
+}
+
+#: Column names and dtypes of :func:`summary_frame`.
+SUMMARY_SCHEMA: dict[str, pl.DataType] = {
+    **_ID_SCHEMA,
+    "n_steps": pl.Int32(),
+    "duration_s": pl.Float64(),
+    "peak_speed": pl.Float64(),
+    "path_length": pl.Float64(),
+    "reach_distance": pl.Float64(),
+    "onset_time_s": pl.Float64(),
+    "started_mid_reach": pl.Boolean(),
+    "ended_mid_reach": pl.Boolean(),
+    "ran_on": pl.Boolean(),
+    "n_episodes": pl.Int32(),
+    "n_glitches": pl.Int32(),
+    "n_frozen": pl.Int32(),
+    "n_interpolated": pl.Int32(),
+}
+
+
+def _identity(trial: Trial) -> dict[str, Any]:
+    i = trial.id
+    return {
+        "participant": i.participant,
+        "object": i.object,
+        "condition": i.condition,
+        "trial": i.trial,
+        "label": trial.label,
+        "task": trial.task,
+        "synthetic": bool(trial.synthetic),
+    }
+
+
+def _check_unique(pairs: list[tuple[Trial, Segment]]) -> None:
+    keys = [t.id.key for t, _ in pairs]
+    if len(set(keys)) != len(keys):
+        dup = sorted({k for k in keys if keys.count(k) > 1})
+        raise ValueError(f"duplicate trials: {dup}")
+
+
+def trials_frame(trials_and_segments: Iterable[tuple[Trial, Segment]]) -> pl.DataFrame:
+    """One row per reach step of every trial (the ``results/trials.parquet`` table).
+
+    Columns (:data:`TRIALS_SCHEMA`): identity ``participant, object, condition,
+    trial`` (strings), ``label`` (``careful`` / ``not_careful`` / null),
+    ``task``, ``synthetic``; ``step`` (int32 from 0); ``t`` [s from onset];
+    ``x`` [m]; ``xdot`` [m/s]; ``px, py, pz`` [m] and ``vx, vy, vz`` [m/s] in
+    the capture frame; ``speed`` [m/s]. Rows are sorted by participant,
+    object, condition, trial (string order) and step, so equal inputs give
+    equal frames whatever the input order.
+
+    Raises:
+        ValueError: the same trial key appears twice.
+    """
+    pairs = list(trials_and_segments)
+    _check_unique(pairs)
+    if not pairs:
+        return pl.DataFrame(schema=TRIALS_SCHEMA)
+    parts = []
+    for trial, s in pairs:
+        n = s.n_steps
+        ident = _identity(trial)
+        cols: dict[str, Any] = {c: pl.Series(c, [v] * n, dtype=_ID_SCHEMA[c]) for c, v in ident.items()}
+        cols["step"] = pl.Series("step", np.arange(n, dtype=np.int32))
+        cols.update(
+            t=s.t, x=s.x, xdot=s.xdot,
+            px=s.position[:, 0], py=s.position[:, 1], pz=s.position[:, 2],
+            vx=s.velocity[:, 0], vy=s.velocity[:, 1], vz=s.velocity[:, 2],
+            speed=s.speed,
+        )
+        parts.append(pl.DataFrame(cols, schema=TRIALS_SCHEMA))
+    return pl.concat(parts, how="vertical").sort([*_SORT, "step"])
+
+
+def summary_frame(trials_and_segments: Iterable[tuple[Trial, Segment]]) -> pl.DataFrame:
+    """One row per trial (:data:`SUMMARY_SCHEMA`), sorted like :func:`trials_frame`.
+
+    ``duration_s`` onset to offset [s]; ``peak_speed`` [m/s]; ``path_length``
+    [m]; ``reach_distance`` = x at onset [m]; ``onset_time_s`` on the
+    recording's clock [s]; the Segment's flags and cleaning counts.
+
+    Raises:
+        ValueError: the same trial key appears twice.
+    """
+    pairs = list(trials_and_segments)
+    _check_unique(pairs)
+    rows = []
+    for trial, s in pairs:
+        rows.append(
+            {
+                **_identity(trial),
+                "n_steps": s.n_steps,
+                "duration_s": s.duration_s,
+                "peak_speed": s.peak_speed,
+                "path_length": s.path_length,
+                "reach_distance": s.reach_distance,
+                "onset_time_s": s.onset_time_s,
+                "started_mid_reach": s.started_mid_reach,
+                "ended_mid_reach": s.ended_mid_reach,
+                "ran_on": s.ran_on,
+                "n_episodes": s.n_episodes,
+                "n_glitches": s.n_glitches,
+                "n_frozen": s.n_frozen,
+                "n_interpolated": s.n_interpolated,
+            }
+        )
+    if not rows:
+        return pl.DataFrame(schema=SUMMARY_SCHEMA)
+    return pl.DataFrame(rows, schema=SUMMARY_SCHEMA).sort(_SORT)
