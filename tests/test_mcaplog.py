@@ -282,9 +282,18 @@ def test_failed_write_keeps_previous_file(tmp_path: Path, monkeypatch: pytest.Mo
     assert path.read_bytes() == b"previous" and sorted(os.listdir(tmp_path)) == ["k.mcap"]
 
 
+def test_negative_start_time_round_trips(tmp_path: Path) -> None:
+    """A capture clock starting before 0 (legacy exports) is shifted in log_time only."""
+    trial = make_trial(n=10)
+    t = trial.t - trial.t[0] - 0.000195
+    shifted = trial.with_(t=t)
+    mcaplog.write_trial(shifted, tmp_path / "neg.mcap")
+    assert mcaplog.read_trial(tmp_path / "neg.mcap") == shifted
+
+
 def test_bad_times_rejected(tmp_path: Path) -> None:
     trial = make_trial(n=10)
-    for bad in (-1.0, np.nan, np.inf):
+    for bad in (1e10, np.nan, np.inf):
         t = trial.t.copy()
         t[3] = bad
         with pytest.raises(ValueError):

@@ -14,9 +14,9 @@ schema ``foxglove.PoseInFrame`` (Foxglove's well-known schema; encoding
 ``protobuf``, data = serialized ``FileDescriptorSet``). One message per sample,
 untracked samples included:
 
-* ``log_time = publish_time = timestamp = round(t_s * 1e9)`` [ns], where
-  ``t_s`` is the trial's capture time [s] (the capture system's clock, not the
-  Unix epoch). Messages are written in time order (stable for equal times).
+* ``log_time = publish_time = timestamp = round((t_s - min(t_s[0], 0)) * 1e9)``
+  [ns], where ``t_s`` is the trial's capture time [s] (the capture system's
+  clock, not the Unix epoch; shifted only if it starts before 0). Messages are written in time order (stable for equal times).
 * ``frame_id = "mocap"``: the capture system's global frame.
 * ``pose.position`` [m]; NaN for untracked samples.
 * ``pose.orientation`` the unit quaternion ``(x, y, z, w)``; for sources without
@@ -99,7 +99,7 @@ TRIAL_METADATA = "carefulness.trial"
 FORMAT_METADATA = "carefulness.format"
 SAMPLES_ATTACHMENT = "carefulness.samples"
 SAMPLES_LAYOUT = "t:<f8[n];frame:<i8[n];position:<f8[n,3];orientation:<f8[n,4] if orientation=quaternion_xyzw"
-TIME_NS = "log_time=publish_time=timestamp=round(t_s*1e9)"
+TIME_NS = "log_time=publish_time=timestamp=round((t_s-min(t_s[0],0))*1e9)"
 LIBRARY = f"{FORMAT}/{FORMAT_VERSION} mcap-python/{_mcap_version}"
 
 _TEXT_SUFFIXES = {".csv", ".tsv", ".txt"}
@@ -131,10 +131,20 @@ def _media_type(name: str) -> str:
 
 
 def _time_ns(t: np.ndarray) -> np.ndarray:
-    """Sample times [s] -> MCAP times [ns] (int64), ``round(t * 1e9)``."""
-    if t.size and (not np.isfinite(t).all() or t.min() < 0.0 or t.max() > _MAX_T_S):
-        raise ValueError("sample times must be finite, >= 0 s and < 9.2e9 s to be MCAP log times")
-    return np.rint(t * 1e9).astype(np.int64)
+    """Sample times [s] -> MCAP times [ns] (int64), ``round((t - min(t0, 0)) * 1e9)``.
+
+    MCAP times are unsigned; a capture clock that starts before zero (legacy
+    exports whose first stamp is a hair below 0) is shifted so its first
+    sample is at 0. The exact times are in the samples attachment either way.
+    """
+    if t.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    if not np.isfinite(t).all():
+        raise ValueError("sample times must be finite to be MCAP log times")
+    offset = min(float(t.min()), 0.0)
+    if t.max() - offset > _MAX_T_S:
+        raise ValueError("sample times must span less than 9.2e9 s to be MCAP log times")
+    return np.rint((t - offset) * 1e9).astype(np.int64)
 
 
 def _samples_bytes(trial: Trial) -> bytes:

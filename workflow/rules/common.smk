@@ -20,20 +20,11 @@ def _read_participants():
         )
     table = pd.read_csv(PARTICIPANTS_TSV, sep="\t", dtype=str, keep_default_na=False, comment=None)
     validate(table, "../schemas/participants.schema.yaml")
-    dup = table["participant"][table["participant"].duplicated()].tolist()
-    if dup:
-        raise WorkflowError(f"{PARTICIPANTS_TSV}: participant(s) listed twice: {', '.join(dup)}")
-    folders = sorted(p.name for p in LOGS.iterdir() if p.is_dir() and not p.name.startswith("."))
-    rows = table["participant"].tolist()
-    problems = []
-    for name in folders:
-        if name not in rows:
-            problems.append(f"folder {LOGS / name}/ has no row in {PARTICIPANTS_TSV}; add one")
-    for line, name in enumerate(rows, start=2):
-        if name not in folders:
-            problems.append(f"{PARTICIPANTS_TSV}:{line}: participant {name!r} has no folder {LOGS / name}/")
+    from carefulness.io.layout import check_layout
+
+    problems = check_layout(LOGS)
     if problems:
-        raise WorkflowError("\n".join(problems))
+        raise WorkflowError("\n".join(str(p) for p in problems))
     return table.set_index("participant", drop=False).sort_index()
 
 
