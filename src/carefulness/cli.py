@@ -218,6 +218,82 @@ def collect(
     typer.echo(f"{n} trials in {trials}; {bad} rejected files listed in {rejected}")
 
 
+# --------------------------------------------------------------------------- bench
+
+JsonOpt = typer.Option(..., "--json", help="Where to write the results (JSON).")
+
+
+def _bench_done(payload: dict, out: Path) -> None:
+    import platform
+
+    payload.setdefault("machine", {})
+    payload["machine"].update({"python": platform.python_version(), "platform": platform.platform()})
+    _write_json(out, payload)
+    typer.echo(f"{out}")
+
+
+@bench_app.command("ingest")
+def bench_ingest(
+    json_out: Path = JsonOpt,
+    size_mb: float = typer.Option(20.0, help="Size of the generated Motive CSV (MB)."),
+    repeats: int = typer.Option(5, help="Repetitions (the median is reported)."),
+) -> None:
+    """Motive CSV parsed into validated trials (MB/s), against polars.read_csv alone."""
+    from carefulness.bench.ingest import run
+
+    _bench_done(run(size_mb=size_mb, repeats=repeats), json_out)
+
+
+@bench_app.command("lasa")
+def bench_lasa(
+    json_out: Path = JsonOpt,
+    shapes: Optional[list[str]] = typer.Option(None, "--shape", help="Only these shapes (repeat); default all 26."),
+    repetitions: int = typer.Option(1, help="Repetitions with different seeds."),
+    objective: str = typer.Option("mse", help="likelihood or mse."),
+    k: str = typer.Option("bic", help="Components per shape, or 'bic'."),
+    seed: int = typer.Option(0),
+) -> None:
+    """SEDS on the LASA handwriting set: velocity RMSE, edot, DTW and fit time per shape."""
+    from carefulness.bench.lasa import run
+
+    _bench_done(run(shapes=shapes or None, repetitions=repetitions, objective=objective,
+                    k=k if k == "bic" else int(k), seed=seed), json_out)
+
+
+@bench_app.command("controller")
+def bench_controller(
+    json_out: Path = JsonOpt,
+    n_steps: int = typer.Option(5000, help="Control steps timed."),
+    seed: int = typer.Option(0),
+) -> None:
+    """One QP control step (Pinocchio terms + ProxSuite) and the simulation's real-time factor."""
+    from carefulness.bench.controller import run
+
+    _bench_done(run(n_steps=n_steps, seed=seed), json_out)
+
+
+@bench_app.command("classifier")
+def bench_classifier(
+    json_out: Path = JsonOpt,
+    models: Optional[Path] = typer.Option(None, help="Folder with the fitted models (results/models); default: built-in 1-D models."),
+    config: Optional[Path] = ConfigOpt,
+) -> None:
+    """Streaming step latency (us) and batch replay throughput (trial-steps/s) of the classifiers."""
+    from carefulness.bench.classifier import run
+    from carefulness.config import get
+
+    cfg = _cfg(config, None)
+    kw = dict(eps=float(get(cfg, "classifier.eps")), dt=float(get(cfg, "classifier.dt")),
+              llr_threshold=float(get(cfg, "classifier.llr_threshold")))
+    loaded = None
+    if models is not None:
+        from carefulness.ds import load_model
+        from carefulness.trial import LABELS
+
+        loaded = [load_model(models / f"{label}.json") for label in LABELS]
+    _bench_done(run(models=loaded, **kw), json_out)
+
+
 def main() -> None:  # pragma: no cover - entry point
     app()
 
