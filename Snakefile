@@ -14,6 +14,7 @@ validate(config, "workflow/schemas/config.schema.yaml")
 include: "workflow/rules/common.smk"
 include: "workflow/rules/ingest.smk"
 include: "workflow/rules/kinematics.smk"
+include: "workflow/rules/models.smk"
 
 
 rule all:
@@ -21,4 +22,7 @@ rule all:
         trials=f"{RESULTS}/trials.parquet",
         summary=f"{RESULTS}/trial_summary.parquet",
         rejected=f"{RESULTS}/ingest/rejected.tsv",
+        models=expand(f"{RESULTS}/models/{{label}}.json", label=["not_careful", "careful"]),
+        fig2=f"{RESULTS}/report/figures/fig2_duration_speed.png",
+        fig4=f"{RESULTS}/report/figures/fig4_models.png",
     default_target: True

@@ -218,6 +218,50 @@ def collect(
     typer.echo(f"{n} trials in {trials}; {bad} rejected files listed in {rejected}")
 
 
+# --------------------------------------------------------------------------- models and figures
+
+
+@app.command()
+def fit(
+    trials: Path = typer.Argument(..., help="results/trials.parquet"),
+    out_dir: Path = typer.Option(..., "-o", "--out-dir", help="Folder for <label>.json model files."),
+    config: Optional[Path] = ConfigOpt,
+    settings: Optional[str] = SettingsOpt,
+) -> None:
+    """Fit one SEDS model per label on the training split of the config."""
+    from carefulness.stages import fit_models
+
+    cfg = _cfg(config, settings)
+    try:
+        facts = fit_models(trials, cfg, out_dir)
+    except ValueError as exc:
+        _fail(str(exc))
+    for label, f in facts.items():
+        typer.echo(f"{label}: K={f['n_components']} on {f['n_trials']} trials ({f['n_samples']} samples)")
+
+
+@app.command()
+def figure(
+    name: str = typer.Argument(..., help="fig2 or fig4"),
+    trials: Path = typer.Option(..., help="results/trials.parquet"),
+    summary: Path = typer.Option(..., help="results/trial_summary.parquet"),
+    out: Path = typer.Option(..., "-o", "--out", help="Output stem: writes <stem>.png and <stem>.svg."),
+    table: Optional[Path] = typer.Option(None, help="Also write the figure's numbers as CSV."),
+    models: Optional[Path] = typer.Option(None, help="Folder with the model files (fig4)."),
+    config: Optional[Path] = ConfigOpt,
+    settings: Optional[str] = SettingsOpt,
+) -> None:
+    """Draw a paper figure from the workflow's tables."""
+    from carefulness.stages import draw_figure
+
+    cfg = _cfg(config, settings)
+    try:
+        draw_figure(name, cfg, trials=trials, summary=summary, out=out, table=table, models=models)
+    except ValueError as exc:
+        _fail(str(exc))
+    typer.echo(f"{out}.png")
+
+
 # --------------------------------------------------------------------------- bench
 
 JsonOpt = typer.Option(..., "--json", help="Where to write the results (JSON).")

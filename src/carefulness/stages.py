@@ -302,3 +302,41 @@ def fit_models(trials: str | Path, cfg: dict[str, Any], out_dir: str | Path) -> 
         save_model(model, out_dir / f"{label}.json", provenance=provenance)
         facts[label] = {"n_components": k, "n_trials": len(keys), "n_samples": int(X.shape[0])}
     return facts
+
+
+def draw_figure(
+    name: str,
+    cfg: dict[str, Any],
+    *,
+    trials: Path,
+    summary: Path,
+    out: Path,
+    table: Path | None = None,
+    models: Path | None = None,
+) -> None:
+    """Fig. 2 (duration and peak speed) or Fig. 4 (demonstrations and learned DS)."""
+    import polars as pl
+
+    from carefulness import figures
+    from carefulness.split import TRAIN, split_expr
+    from carefulness.trial import LABELS
+
+    summ = pl.read_parquet(summary).with_columns(split_expr(cfg))
+    synthetic = bool(summ["synthetic"].any())
+    if name == "fig2":
+        data = summ.filter((pl.col("task") == "handover") & pl.col("label").is_in(list(LABELS)))
+        stats = figures.fig2(data, out, synthetic)
+        if table is not None:
+            with atomic.atomic_path(table) as tmp:
+                stats.write_csv(tmp, float_precision=6)
+    elif name == "fig4":
+        if models is None:
+            raise ValueError("fig4 needs --models")
+        from carefulness.ds import load_model
+
+        fitted = {label: load_model(Path(models) / f"{label}.json") for label in LABELS}
+        steps = pl.read_parquet(trials).with_columns(split_expr(cfg))
+        steps = steps.filter((pl.col("split") == TRAIN) & pl.col("label").is_in(list(LABELS)))
+        figures.fig4(steps, fitted, out, synthetic)
+    else:
+        raise ValueError(f"unknown figure {name!r}: fig2 or fig4")

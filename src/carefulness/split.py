@@ -1,0 +1,38 @@
+"""The train/test split of the paper, from the config.
+
+Training set: the handover trials of ``split.train.participants`` with
+``split.train.objects`` (paper: 3 participants with the red cup). Every other
+handover trial is the test set (paper Fig. 6: new participants and new cups).
+Pick-and-place trials are their own set (paper Table I), never trained on.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+TRAIN, TEST, PICK_PLACE = "train", "test", "pick-place"
+
+
+def split_of(participant: str, obj: str, task: str, cfg: dict[str, Any]) -> str:
+    """``train``, ``test`` or ``pick-place`` for one trial."""
+    if task == "pick-place":
+        return PICK_PLACE
+    train = cfg["split"]["train"]
+    if participant in train["participants"] and obj in train["objects"]:
+        return TRAIN
+    return TEST
+
+
+def split_expr(cfg: dict[str, Any]):  # -> polars.Expr
+    """A polars expression giving the split column from participant, object and task."""
+    import polars as pl
+
+    train = cfg["split"]["train"]
+    return (
+        pl.when(pl.col("task") == "pick-place")
+        .then(pl.lit(PICK_PLACE))
+        .when(pl.col("participant").is_in(train["participants"]) & pl.col("object").is_in(train["objects"]))
+        .then(pl.lit(TRAIN))
+        .otherwise(pl.lit(TEST))
+        .alias("split")
+    )
