@@ -15,6 +15,7 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/ingest.smk"
 include: "workflow/rules/kinematics.smk"
 include: "workflow/rules/models.smk"
+include: "workflow/rules/replay.smk"
 
 
 rule all:
@@ -25,4 +26,8 @@ rule all:
         models=expand(f"{RESULTS}/models/{{label}}.json", label=["not_careful", "careful"]),
         fig2=f"{RESULTS}/report/figures/fig2_duration_speed.png",
         fig4=f"{RESULTS}/report/figures/fig4_models.png",
+        rrd=expand(f"{RESULTS}/rrd/{{participant}}", participant=PARTICIPANT_IDS),
+        predictions=f"{RESULTS}/report/predictions.csv",
+        fig5=f"{RESULTS}/report/figures/fig5_beliefs.png",
+        fig6=f"{RESULTS}/report/figures/fig6_confusion.png",
     default_target: True

@@ -78,5 +78,10 @@ classifier:
   # Paper Eq. 3 adaptation rate and step [s].
   eps: 4.0
   dt: 0.008333333333333333
-  # Sequential likelihood-ratio classifier: decision threshold on |log LR|.
+  # Sequential likelihood-ratio classifier: decision threshold on |log LR|
+  # (4.6 = log 99: commit at P >= 0.99), and the correlation time [s] of
+  # successive samples used to down-weight them (the smoothing window).
   llr_threshold: 4.6
+  llr_correlation_time_s: 0.1
+  # Prefix-feature logistic-regression baseline: inverse regularisation.
+  baseline_C: 1.0

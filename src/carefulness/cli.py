@@ -262,6 +262,63 @@ def figure(
     typer.echo(f"{out}.png")
 
 
+@app.command("train-set")
+def train_set(
+    steps: list[Path] = typer.Argument(..., help="Step tables of the training participants."),
+    output: Path = typer.Option(..., "-o", "--output", help="results/train.parquet"),
+    config: Optional[Path] = ConfigOpt,
+    settings: Optional[str] = SettingsOpt,
+) -> None:
+    """Collect the training split's steps (training participants with the training objects)."""
+    from carefulness.stages import train_set as run
+
+    n = run(steps, _cfg(config, settings), output)
+    typer.echo(f"{output}: {n} training trials")
+
+
+@app.command()
+def replay(
+    steps: Path = typer.Argument(..., help="A participant's step table (results/kinematics/<participant>.parquet)."),
+    models: Path = typer.Option(..., help="Folder with the fitted models."),
+    train: Path = typer.Option(..., help="results/train.parquet (fits the baseline)."),
+    out_dir: Path = typer.Option(..., help="Folder for <object>/<condition>/<trial>.parquet."),
+    predictions: Path = typer.Option(..., help="Per-trial predictions Parquet to write."),
+    config: Optional[Path] = ConfigOpt,
+    settings: Optional[str] = SettingsOpt,
+) -> None:
+    """Every trial of a participant through the paper's classifier, the LLR and the baseline."""
+    from carefulness.stages import replay_participant
+
+    n = replay_participant(steps, models, train, _cfg(config, settings), out_dir, predictions)
+    typer.echo(f"{steps}: {n} trials replayed")
+
+
+@app.command()
+def record(
+    replay_dir: Path = typer.Argument(..., help="A participant's replay folder (results/replay/<participant>)."),
+    predictions: Path = typer.Option(..., help="The participant's predictions."),
+    out_dir: Path = typer.Option(..., help="Folder for <object>/<condition>/<trial>.rrd."),
+) -> None:
+    """One Rerun recording per trial (no viewer is started)."""
+    from carefulness.stages import record_participant
+
+    n = record_participant(replay_dir, predictions, out_dir)
+    typer.echo(f"{out_dir}: {n} recordings")
+
+
+@app.command("report-classifiers")
+def report_classifiers(
+    predictions: list[Path] = typer.Option(..., help="Per-participant predictions (repeat)."),
+    replay: list[Path] = typer.Option(..., help="Per-participant replay folders (repeat)."),
+    out_dir: Path = typer.Option(..., help="results/report"),
+) -> None:
+    """Fig. 5, Fig. 6, the anticipation curve, per-participant and per-object tables, predictions.csv."""
+    from carefulness.stages import classifier_report
+
+    facts = classifier_report(predictions, replay, out_dir)
+    typer.echo(f"{out_dir}: {facts['n_trials']} trials reported")
+
+
 # --------------------------------------------------------------------------- bench
 
 JsonOpt = typer.Option(..., "--json", help="Where to write the results (JSON).")

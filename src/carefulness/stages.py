@@ -340,3 +340,260 @@ def draw_figure(
         figures.fig4(steps, fitted, out, synthetic)
     else:
         raise ValueError(f"unknown figure {name!r}: fig2 or fig4")
+
+
+def train_set(steps: list[Path], cfg: dict[str, Any], out: Path) -> int:
+    """The training split's steps (from the training participants' tables only).
+
+    Reading only the training participants' files keeps the models (and every
+    job that uses them) untouched when a test participant is added.
+    Returns the number of training trials.
+    """
+    import polars as pl
+
+    from carefulness.split import TRAIN, split_expr
+    from carefulness.trial import LABELS
+
+    frames = [pl.read_parquet(p) for p in sorted(steps)]
+    frames = [f for f in frames if f.height]
+    df = pl.concat(frames) if frames else pl.DataFrame()
+    if df.height:
+        df = df.with_columns(split_expr(cfg)).filter(
+            (pl.col("split") == TRAIN) & pl.col("label").is_in(list(LABELS))
+        ).drop("split")
+    with atomic.atomic_path(out) as tmp:
+        df.write_parquet(tmp, statistics=False)
+    return df.select("participant", "object", "condition", "trial").unique().height if df.height else 0
+
+
+CLASSIFIERS = ("paper", "llr", "baseline")
+
+
+def _trial_arrays(df: Any) -> tuple[list[Any], list[Any], list[Any], list[tuple[str, str, str, str]]]:
+    """Split a step table into per-trial x, xdot, t arrays (sorted by key, then step)."""
+    keys = ["participant", "object", "condition", "trial"]
+    df = df.sort(keys + ["step"])
+    xs, xds, ts, ids = [], [], [], []
+    for key, g in df.group_by(keys, maintain_order=True):
+        xs.append(g["x"].to_numpy())
+        xds.append(g["xdot"].to_numpy())
+        ts.append(g["t"].to_numpy())
+        ids.append(tuple(str(k) for k in key))
+    return xs, xds, ts, ids
+
+
+def classifiers_from(models_dir: Path, train: Path, cfg: dict[str, Any]) -> dict[str, Any]:
+    """The three classifiers of the report, built from the fitted models and the config."""
+    import polars as pl
+
+    from carefulness.belief import PaperClassifier, PrefixFeatureBaseline, SequentialLLRClassifier
+    from carefulness.ds import load_model
+    from carefulness.trial import LABELS
+
+    models = [load_model(Path(models_dir) / f"{label}.json") for label in LABELS]
+    dt = float(get(cfg, "classifier.dt"))
+    paper = PaperClassifier(models, eps=float(get(cfg, "classifier.eps")), dt=dt)
+    llr = SequentialLLRClassifier(
+        models,
+        threshold=float(get(cfg, "classifier.llr_threshold")),
+        dt=dt,
+        correlation_time_s=float(get(cfg, "classifier.llr_correlation_time_s")),
+    )
+    tr = pl.read_parquet(train)
+    xs, xds, ts, ids = _trial_arrays(tr)
+    y = [{"empty": "not_careful", "full": "careful"}[i[2]] for i in ids]
+    baseline = PrefixFeatureBaseline(C=float(get(cfg, "classifier.baseline_C")), dt=dt).fit(xs, xds, y, times=ts)
+    return {"paper": paper, "llr": llr, "baseline": baseline, "models": models}
+
+
+def replay_participant(
+    steps: Path,
+    models_dir: Path,
+    train: Path,
+    cfg: dict[str, Any],
+    replay_dir: Path,
+    predictions: Path,
+) -> int:
+    """Every trial of one participant through the three classifiers.
+
+    Writes ``<replay_dir>/<object>/<condition>/<trial>.parquet`` (one row per
+    step: x, xdot, position, both f_i(x), beliefs, error, LLR and the
+    probabilities) and ``predictions`` (one row per trial and classifier).
+    Returns the number of trials.
+    """
+    import numpy as np
+    import polars as pl
+
+    from carefulness.split import split_of
+    from carefulness.trial import CONDITION_LABELS, LABELS
+
+    df = pl.read_parquet(steps)
+    replay_dir = Path(replay_dir)
+    replay_dir.mkdir(parents=True, exist_ok=True)
+    rows: list[dict[str, Any]] = []
+    if df.height:
+        clf = classifiers_from(models_dir, train, cfg)
+        keys = ["participant", "object", "condition", "trial"]
+        df = df.sort(keys + ["step"])
+        xs, xds, ts, ids = _trial_arrays(df)
+        res = {
+            "paper": clf["paper"].replay_batch(xs, xds, times=ts),
+            "llr": clf["llr"].replay_batch(xs, xds, times=ts),
+            "baseline": clf["baseline"].replay_batch(xs, xds, times=ts),
+        }
+        ic = LABELS.index("careful")
+        groups = df.partition_by(keys, maintain_order=True)
+        for i, (ident, g) in enumerate(zip(ids, groups)):
+            n = g.height
+            p, o, c, t = ident
+            task = g["task"][0]
+            r_paper, r_llr, r_base = (res[k].trial(i) for k in CLASSIFIERS)
+            table = g.select(
+                "participant", "object", "condition", "trial", "label", "task", "synthetic",
+                "step", "t", "x", "xdot", "px", "py", "pz", "speed",
+            ).with_columns(
+                pl.Series("f_not_careful", r_paper.f[:, 0]),
+                pl.Series("f_careful", r_paper.f[:, 1]),
+                pl.Series("b_not_careful", r_paper.proba[:, 0]),
+                pl.Series("b_careful", r_paper.proba[:, 1]),
+                pl.Series("error", r_paper.error),
+                pl.Series("llr", r_llr.llr),
+                pl.Series("p_careful_llr", r_llr.proba[:, ic]),
+                pl.Series("p_careful_baseline", r_base.proba[:, ic]),
+                pl.Series("label_paper", r_paper.label.astype(np.int8)),
+                pl.Series("label_llr", r_llr.label.astype(np.int8)),
+                pl.Series("label_baseline", r_base.label.astype(np.int8)),
+            )
+            out = replay_dir / o / c / f"{t}.parquet"
+            with atomic.atomic_path(out) as tmp:
+                table.write_parquet(tmp, statistics=False)
+            for name, r in zip(CLASSIFIERS, (r_paper, r_llr, r_base)):
+                rows.append(
+                    {
+                        "participant": p,
+                        "object": o,
+                        "condition": c,
+                        "trial": t,
+                        "task": task,
+                        "synthetic": bool(g["synthetic"][0]),
+                        "split": split_of(p, o, task, cfg),
+                        "true_label": CONDITION_LABELS.get(c),
+                        "classifier": name,
+                        "predicted_label": r.final_label_name,
+                        "decision_step": int(r.decision_step),
+                        "decision_time_s": float(r.decision_time),
+                        "p_careful": float(r.final_proba[ic]),
+                        "committed": bool(r.committed) if r.committed is not None else None,
+                        "n_steps": n,
+                        "duration_s": float(g["t"][-1]),
+                    }
+                )
+    schema = prediction_schema()
+    frame = pl.DataFrame(rows, schema=schema) if rows else pl.DataFrame(schema=schema)
+    with atomic.atomic_path(predictions) as tmp:
+        frame.write_parquet(tmp, statistics=False)
+    return len(rows) // len(CLASSIFIERS)
+
+
+def prediction_schema() -> dict[str, Any]:
+    """Columns of the per-participant predictions (and of predictions.csv)."""
+    import polars as pl
+
+    return {
+        "participant": pl.String,
+        "object": pl.String,
+        "condition": pl.String,
+        "trial": pl.String,
+        "task": pl.String,
+        "synthetic": pl.Boolean,
+        "split": pl.String,
+        "true_label": pl.String,
+        "classifier": pl.String,
+        "predicted_label": pl.String,
+        "decision_step": pl.Int64,
+        "decision_time_s": pl.Float64,
+        "p_careful": pl.Float64,
+        "committed": pl.Boolean,
+        "n_steps": pl.Int64,
+        "duration_s": pl.Float64,
+    }
+
+
+def _load_replays(replay_dirs: list[Path]) -> dict[tuple[str, str, str, str], Any]:
+    """Every per-trial replay table under the given per-participant folders, by trial key."""
+    import polars as pl
+
+    out = {}
+    for d in sorted(Path(p) for p in replay_dirs):
+        for f in sorted(d.glob("*/*/*.parquet")):
+            g = pl.read_parquet(f)
+            key = (d.name, f.parent.parent.name, f.parent.name, f.stem)
+            out[key] = g
+    return out
+
+
+def read_predictions(paths: list[Path]) -> Any:
+    import polars as pl
+
+    frames = [pl.read_parquet(p) for p in sorted(paths)]
+    frames = [f for f in frames if f.height]
+    if not frames:
+        return pl.DataFrame(schema=prediction_schema())
+    return pl.concat(frames).sort(["participant", "object", "condition", "trial", "classifier"])
+
+
+def classifier_report(predictions: list[Path], replay_dirs: list[Path], out_dir: Path) -> dict[str, Any]:
+    """Fig. 5, Fig. 6, the anticipation curve, group tables and predictions.csv under ``out_dir``."""
+    from carefulness import report
+
+    out_dir = Path(out_dir)
+    pred = read_predictions(predictions)
+    synthetic = bool(pred["synthetic"].any()) if pred.height else False
+    replays = _load_replays(replay_dirs)
+    import polars as pl
+
+    report.write_csv(pred, out_dir / "predictions.csv")
+    report.write_csv(pl.DataFrame(report.confusion_rows(pred)), out_dir / "confusion.csv")
+    report.write_text(out_dir / "confusion.md", report.confusion_markdown(pred, synthetic))
+    report.confusion_figure(pred, out_dir / "figures" / "fig6_confusion", synthetic)
+    report.fig5(replays, pred, out_dir / "figures" / "fig5_beliefs", synthetic)
+    curve = report.anticipation(replays, pred)
+    report.write_csv(curve, out_dir / "anticipation.csv")
+    report.anticipation_figure(curve, out_dir / "figures" / "anticipation", synthetic)
+    report.write_csv(report.group_table(pred, "participant"), out_dir / "by_participant.csv")
+    report.write_csv(report.group_table(pred, "object"), out_dir / "by_object.csv")
+    return {"n_trials": pred.height // 3, "synthetic": synthetic}
+
+
+def record_participant(replay_dir: Path, predictions: Path, out_dir: Path) -> int:
+    """One Rerun recording per trial of one participant, from its replay tables."""
+    import polars as pl
+
+    from carefulness.record import record_trial
+
+    pred = pl.read_parquet(predictions)
+    replay_dir, out_dir = Path(replay_dir), Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    n = 0
+    for f in sorted(replay_dir.glob("*/*/*.parquet")):
+        o, c, t = f.parent.parent.name, f.parent.name, f.stem
+        p = replay_dir.name
+        steps = pl.read_parquet(f)
+        mine = pred.filter((pl.col("object") == o) & (pl.col("condition") == c) & (pl.col("trial") == t))
+        decisions = {
+            r["classifier"]: {
+                "label": r["predicted_label"],
+                "decision_step": r["decision_step"],
+                "decision_time_s": r["decision_time_s"],
+            }
+            for r in mine.iter_rows(named=True)
+        }
+        record_trial(
+            out_dir / o / c / f"{t}.rrd",
+            trial_key=f"{p}/{o}/{c}/{t}",
+            steps=steps,
+            decisions=decisions,
+            synthetic=bool(steps["synthetic"][0]),
+        )
+        n += 1
+    return n

@@ -4,7 +4,7 @@
 
 rule fit:
     input:
-        trials=f"{RESULTS}/trials.parquet",
+        trials=f"{RESULTS}/train.parquet",
     output:
         not_careful=f"{RESULTS}/models/not_careful.json",
         careful=f"{RESULTS}/models/careful.json",
@@ -38,7 +38,7 @@ rule fig2:
 
 rule fig4:
     input:
-        trials=f"{RESULTS}/trials.parquet",
+        trials=f"{RESULTS}/train.parquet",
         summary=f"{RESULTS}/trial_summary.parquet",
         not_careful=f"{RESULTS}/models/not_careful.json",
         careful=f"{RESULTS}/models/careful.json",

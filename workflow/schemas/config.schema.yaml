@@ -83,8 +83,10 @@ properties:
   classifier:
     type: object
     additionalProperties: false
-    required: [eps, dt, llr_threshold]
+    required: [eps, dt, llr_threshold, llr_correlation_time_s, baseline_C]
     properties:
+      llr_correlation_time_s: {type: number, exclusiveMinimum: 0}
+      baseline_C: {type: number, exclusiveMinimum: 0}
       eps: {type: number, exclusiveMinimum: 0}
       dt: {type: number, exclusiveMinimum: 0}
       llr_threshold: {type: number, exclusiveMinimum: 0}
