@@ -30,4 +30,5 @@ rule all:
         predictions=f"{RESULTS}/report/predictions.csv",
         fig5=f"{RESULTS}/report/figures/fig5_beliefs.png",
         fig6=f"{RESULTS}/report/figures/fig6_confusion.png",
+        sweep=f"{RESULTS}/report/classifier_sweep.csv",
     default_target: True

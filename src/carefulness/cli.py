@@ -306,6 +306,21 @@ def record(
     typer.echo(f"{out_dir}: {n} recordings")
 
 
+@app.command()
+def sweep(
+    models: Path = typer.Option(..., help="Folder with the fitted models."),
+    train: Path = typer.Option(..., help="results/train.parquet"),
+    output: Path = typer.Option(..., "-o", "--output", help="CSV to write."),
+    config: Optional[Path] = ConfigOpt,
+    settings: Optional[str] = SettingsOpt,
+) -> None:
+    """Sensitivity of the classifiers' eps and threshold, on the training split only."""
+    from carefulness.stages import classifier_sweep
+
+    frame = classifier_sweep(models, train, _cfg(config, settings), output)
+    typer.echo(str(frame))
+
+
 @app.command("report-classifiers")
 def report_classifiers(
     predictions: list[Path] = typer.Option(..., help="Per-participant predictions (repeat)."),

@@ -597,3 +597,51 @@ def record_participant(replay_dir: Path, predictions: Path, out_dir: Path) -> in
         )
         n += 1
     return n
+
+
+def classifier_sweep(models_dir: Path, train: Path, cfg: dict[str, Any], out: Path) -> Any:
+    """How the paper's ``eps`` and the LLR threshold behave, on the training split only.
+
+    For a grid of values around the config's, replays the training trials and
+    reports accuracy, the median decision step and how many trials reach a
+    confident belief (|b - 0.5| >= 0.45). This is the evidence behind the
+    config's values; it never looks at the test set.
+    """
+    import numpy as np
+    import polars as pl
+
+    from carefulness.belief import PaperClassifier, SequentialLLRClassifier
+    from carefulness.trial import CONDITION_LABELS, LABELS
+
+    clf = classifiers_from(models_dir, train, cfg)
+    models = clf["models"]
+    xs, xds, ts, ids = _trial_arrays(pl.read_parquet(train))
+    y = np.array([LABELS.index(CONDITION_LABELS[i[2]]) for i in ids])
+    dt = float(get(cfg, "classifier.dt"))
+    rows = []
+    eps0 = float(get(cfg, "classifier.eps"))
+    for eps in sorted({eps0, *(eps0 * f for f in (0.1, 0.3, 3.0, 10.0, 30.0, 100.0))}):
+        r = PaperClassifier(models, eps=eps, dt=dt).replay_batch(xs, xds, times=ts)
+        conf = np.abs(r.proba[:, :, 1] - 0.5) >= 0.45
+        reached = conf.any(axis=1)
+        rows.append({
+            "classifier": "paper", "parameter": "eps", "value": round(eps, 6),
+            "accuracy": round(float(np.mean(r.final_label == y)), 4),
+            "median_decision_step": float(np.median(r.decision_step)),
+            "frac_confident": round(float(reached.mean()), 4),
+        })
+    th0 = float(get(cfg, "classifier.llr_threshold"))
+    for th in sorted({th0, 1.0, 2.3, 6.9, 9.2}):
+        r = SequentialLLRClassifier(models, threshold=th, dt=dt,
+                                    correlation_time_s=float(get(cfg, "classifier.llr_correlation_time_s"))
+                                    ).replay_batch(xs, xds, times=ts)
+        rows.append({
+            "classifier": "llr", "parameter": "threshold", "value": round(th, 6),
+            "accuracy": round(float(np.mean(r.final_label == y)), 4),
+            "median_decision_step": float(np.median(r.decision_step)),
+            "frac_confident": round(float(np.mean(r.committed)), 4),
+        })
+    frame = pl.DataFrame(rows)
+    with atomic.atomic_path(out) as tmp:
+        frame.write_csv(tmp, float_precision=4)
+    return frame

@@ -76,3 +76,20 @@ rule report_classifiers:
         f"{RESULTS}/logs/report_classifiers.log",
     shell:
         "carefulness report-classifiers {params.inputs} --out-dir {params.out_dir:q} > {log:q} 2>&1"
+
+
+rule sweep:
+    input:
+        train=f"{RESULTS}/train.parquet",
+        not_careful=f"{RESULTS}/models/not_careful.json",
+        careful=f"{RESULTS}/models/careful.json",
+    output:
+        sweep=report(f"{RESULTS}/report/classifier_sweep.csv", caption="../report/sweep.rst", category="Tables"),
+    params:
+        models=f"{RESULTS}/models",
+        settings=settings("split", "classifier"),
+    log:
+        f"{RESULTS}/logs/sweep.log",
+    shell:
+        "carefulness sweep --models {params.models:q} --train {input.train:q} -o {output.sweep:q} "
+        "--settings {params.settings} > {log:q} 2>&1"
