@@ -31,8 +31,8 @@ def test_careful_is_slower_and_params_are_arguments():
 def test_pick_and_place_sequence():
     traj = pick_and_place(np.zeros(3), np.array(DEFAULT_CUP_POS), np.array(DEFAULT_PLACE_POS), GRASP_ROT, CAREFUL)
     names = [s.name for s in traj.segments]
-    assert names == ["approach", "move_in", "close", "lift", "transfer", "descend", "open", "retreat"]
-    assert [s.gripper for s in traj.segments][2:6] == [GRIPPER_CLOSED] * 4
+    assert names == ["approach", "move_in", "close", "lift", "transfer", "reorient", "descend", "open", "retreat"]
+    assert [s.gripper for s in traj.segments][2:7] == [GRIPPER_CLOSED] * 5
     for s0, s1 in zip(traj.segments, traj.segments[1:]):
         np.testing.assert_allclose(s0.end, s1.start)  # continuous
     target, grip, name = traj(traj.duration + 1.0)

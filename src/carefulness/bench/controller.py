@@ -27,7 +27,8 @@ def run(n_steps: int = 5000, seed: int = 0) -> dict:
 
     Returns medians and p99s of one control step (Pinocchio terms + QP) split
     into its parts, the real-time factors of ``mj_step`` alone and of
-    step + controller at the 1 ms step, and the baselines with ratios.
+    step + controller at the 1 ms step (gripper attached, empty cup), the same
+    with the liquid proxy in the cup, and the baselines with ratios.
     """
     from carefulness.robot.controller import CAREFUL, QPController, TaskTarget
     from carefulness.robot.dynamics import ArmDynamics
@@ -74,6 +75,27 @@ def run(n_steps: int = 5000, seed: int = 0) -> dict:
         t0 = time.perf_counter()
         pin.rnea(dyn.model, dyn.data, q, v, np.zeros(7))
         rnea.append((time.perf_counter() - t0) * 1e6)
+    # The same with the liquid proxy in the cup (full cup, cup at rest on the table).
+    from carefulness.robot.liquid import LiquidParams
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        scene_l = build_scene(liquid=LiquidParams())
+    ml = scene_l.model
+    dl = mujoco.MjData(ml)
+    scene_l.reset(dl)
+    ctrl_l = QPController(dyn, CAREFUL, q_posture=dl.qpos[qa].copy())
+    mj_l, loop_l = [], []
+    target_l = TaskTarget(pos=p0, rot=R0)
+    for _ in range(min(n_steps, 2000)):
+        t0 = time.perf_counter()
+        out = ctrl_l.step(dl.qpos[qa], dl.qvel[va], target_l)
+        dl.ctrl[act] = out.tau
+        t1 = time.perf_counter()
+        mujoco.mj_step(ml, dl)
+        t2 = time.perf_counter()
+        mj_l.append((t2 - t1) * 1e6)
+        loop_l.append((t2 - t0) * 1e6)
     dt_us = m.opt.timestep * 1e6
     mj_med, rnea_med = float(np.median(mj)), float(np.median(rnea))
     ctrl_med = float(np.median(total))
@@ -89,6 +111,10 @@ def run(n_steps: int = 5000, seed: int = 0) -> dict:
         "real_time_factor_mj_step": dt_us / mj_med,
         "real_time_factor_step_plus_controller": dt_us / float(np.median(step_ctrl)),
         "real_time_factor_loop_wall": n_steps * m.opt.timestep / loop_s,
+        "mj_step_with_liquid": _stats(mj_l),
+        "n_liquid_spheres": int(LiquidParams().count()),
+        "real_time_factor_mj_step_with_liquid": dt_us / float(np.median(mj_l)),
+        "real_time_factor_step_plus_controller_with_liquid": dt_us / float(np.median(loop_l)),
         "baseline_rnea_us": rnea_med,
         "control_step_over_mj_step": ctrl_med / mj_med,
         "control_step_over_rnea": ctrl_med / rnea_med,

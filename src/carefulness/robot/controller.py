@@ -28,6 +28,7 @@ No I/O here.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 
@@ -49,6 +50,7 @@ __all__ = [
 ]
 
 _SOLVED = proxqp.QPSolverOutput.PROXQP_SOLVED
+_SOLVED_NAME = _SOLVED.name
 
 
 @dataclass(frozen=True)
@@ -58,6 +60,10 @@ class ModeParams:
     ``kp_*`` [1/s^2], ``kd_*`` [1/s] (default: critically damped, ``2 sqrt(kp)``);
     ``hold_orientation`` adds the 3 rotational rows to the task;
     ``duration_scale`` stretches the task layer's motion durations.
+    Where the orientation is free, the rotational rows only damp the tool's
+    angular velocity, ``wdd* = -kd_rot_free w``, with weight ``w_rot_free``
+    (0 disables them): the orientation may drift (the cup tilts) but its rate
+    stays bounded.
     """
 
     name: str = "careful"
@@ -73,9 +79,12 @@ class ModeParams:
     kd_posture: float | None = None
     w_tau: float = 1e-7
     duration_scale: float = 1.6
+    w_rot_free: float = 0.0
+    kd_rot_free: float = 0.0
 
     def __post_init__(self) -> None:
-        for k in ("kp_pos", "kp_rot", "w_pos", "w_rot", "w_posture", "kp_posture", "w_tau", "duration_scale"):
+        for k in ("kp_pos", "kp_rot", "w_pos", "w_rot", "w_posture", "kp_posture", "w_tau", "duration_scale",
+                  "w_rot_free", "kd_rot_free"):
             if not np.isfinite(getattr(self, k)) or getattr(self, k) < 0:
                 raise ValueError(f"ModeParams.{k} must be a finite non-negative number, got {getattr(self, k)!r}")
 
@@ -87,7 +96,8 @@ class ModeParams:
 
 CAREFUL = ModeParams()
 NOT_CAREFUL = ModeParams(
-    name="not_careful", kp_pos=400.0, kp_rot=100.0, hold_orientation=False, duration_scale=1.0
+    name="not_careful", kp_pos=400.0, kp_rot=100.0, hold_orientation=False, duration_scale=1.0,
+    w_rot_free=0.05, kd_rot_free=10.0,
 )
 
 
@@ -106,7 +116,7 @@ class TaskTarget:
     orientation_required: bool = False
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ControlOutput:
     """One control step: ``tau`` (7,) [N m] to apply, ``qdd`` (7,) [rad/s^2] planned,
     solver ``status`` (a proxsuite status name, or ``"invalid_input"``), ``fallback`` (True if
@@ -182,6 +192,14 @@ class QPController:
         ``K_fb`` [N m s/rad] of the fallback law.
     max_iter:
         ProxSuite iteration cap per solve.
+    eps_abs:
+        ProxSuite absolute tolerance (primal and dual residuals).
+
+    Speed: one Pinocchio pass per step (:meth:`ArmDynamics.compute`), the QP
+    data (``H``, ``g``, ``A``, ``b``, box bounds) live in preallocated arrays
+    updated in place, and the ProxSuite dense QP (14 variables, 7 equalities,
+    native box constraints on all 14 variables, no general inequalities) is
+    created once and warm-started from the previous solution.
     """
 
     def __init__(
@@ -198,14 +216,12 @@ class QPController:
         horizon: float = 0.05,
         vel_horizon: float = 0.01,
         max_iter: int = 200,
-        eps_abs: float = 1e-7,
+        eps_abs: float = 1e-6,
     ) -> None:
         self.dyn = dynamics
-        self.params = params
         self.dt = dt
-        self.q_posture = np.zeros(7) if q_posture is None else np.asarray(q_posture, float).copy()
-        self.qd_max = dynamics.qd_max.copy() if qd_max is None else np.asarray(qd_max, float)
-        self.tau_max = dynamics.tau_max.copy() if tau_max is None else np.asarray(tau_max, float)
+        self.qd_max = dynamics.qd_max.copy() if qd_max is None else np.asarray(qd_max, float).copy()
+        self.tau_max = dynamics.tau_max.copy() if tau_max is None else np.asarray(tau_max, float).copy()
         self.q_min = dynamics.q_min + limit_margin
         self.q_max = dynamics.q_max - limit_margin
         self.fallback_damping = fallback_damping
@@ -216,20 +232,72 @@ class QPController:
         self.n_fallbacks = 0
         self.n_steps = 0
         self._qp: proxqp.dense.QP | None = None
+        # QP data, preallocated and updated in place.
         self._A = np.zeros((7, 14))
         self._A[:, 7:] = -np.eye(7)
         self._H = np.zeros((14, 14))
         self._g = np.zeros(14)
+        self._b = np.zeros(7)
         self._lb = np.zeros(14)
         self._ub = np.zeros(14)
+        self._lb[7:], self._ub[7:] = -self.tau_max, self.tau_max
+        self._neg_tau_max = -self.tau_max
+        self._upper = np.triu(np.ones((7, 7), dtype=bool))
+        self._e = np.zeros(6)  # pose error
+        self._ed = np.zeros(6)  # velocity error
+        self._xdd = np.zeros(6)
+        self._r = np.zeros(6)
+        self._Jw = np.zeros((6, 7))
+        self._HJ = np.zeros((7, 7))
+        self._tmp7 = np.zeros(7)
+        # Acceleration-bound constants (see acceleration_bounds).
+        self._k_pos = 2.0 / (horizon * horizon)
+        self._inv_tv = 1.0 / vel_horizon
+        self._C_pos = self._k_pos * np.vstack([self.q_min, self.q_max])
+        self._C_vel = np.vstack([-self.qd_max, self.qd_max]) / vel_horizon
+        self._Pb = np.zeros((2, 7))
+        self._Vb = np.zeros((2, 7))
+        self.set_posture(np.zeros(7) if q_posture is None else q_posture)
+        self.params = params
+
+    # -- configuration ------------------------------------------------------------------------------
+    @property
+    def params(self) -> ModeParams:
+        """The handling mode; setting it recomputes the per-mode constants."""
+        return self._params
+
+    @params.setter
+    def params(self, params: ModeParams) -> None:
+        self._params = params
+        p = params
+        self._kp6 = {
+            True: np.array([p.kp_pos] * 3 + [p.kp_rot] * 3),
+            False: np.array([p.kp_pos] * 3 + [0.0] * 3),
+        }
+        self._kd6 = {
+            True: np.array([p.kd("pos")] * 3 + [p.kd("rot")] * 3),
+            False: np.array([p.kd("pos")] * 3 + [p.kd_rot_free] * 3),
+        }
+        # 2 W, as a column to scale J's rows (objective 2 J^T W J, gradient 2 J^T W r).
+        self._w2 = {
+            True: (2.0 * np.array([p.w_pos] * 3 + [p.w_rot] * 3))[:, None],
+            False: (2.0 * np.array([p.w_pos] * 3 + [p.w_rot_free] * 3))[:, None],
+        }
+        self._H_post = 2.0 * p.w_posture * np.eye(7)
+        self._H[7:, 7:] = 2.0 * p.w_tau * np.eye(7)
+        self._c_kp_post = 2.0 * p.w_posture * p.kp_posture
+        self._c_kd_post = 2.0 * p.w_posture * p.kd("posture")
 
     def set_mode(self, params: ModeParams) -> None:
         """Switch handling mode (gains, weights, orientation task)."""
         self.params = params
 
     def set_posture(self, q_posture: np.ndarray) -> None:
-        """Set the posture [rad] of the null-space term."""
-        self.q_posture = np.asarray(q_posture, float).copy()
+        """Set the posture [rad] of the null-space term (finite, 7 values)."""
+        qp = np.array(q_posture, dtype=float).reshape(7)
+        if not np.all(np.isfinite(qp)):
+            raise ValueError("the posture must be 7 finite joint angles [rad]")
+        self.q_posture = qp
 
     def _new_qp(self) -> proxqp.dense.QP:
         qp = proxqp.dense.QP(14, 7, 0, True)
@@ -239,6 +307,8 @@ class QPController:
         qp.settings.eps_rel = 0.0
         qp.settings.max_iter = self.max_iter
         qp.settings.verbose = False
+        qp.settings.compute_timings = False
+        qp.settings.check_duality_gap = False
         return qp
 
     def task_acceleration(self, t: DynTerms, target: TaskTarget, q_rot: bool) -> np.ndarray:
@@ -266,39 +336,78 @@ class QPController:
         self._qp = None  # the next step starts the QP afresh (no warm start from a failed solve)
         return ControlOutput(self.fallback_torque(q, qd), np.zeros(7), status, True, t_solve, iters, t_terms)
 
+    def _bounds(self, q: np.ndarray, qd: np.ndarray) -> None:
+        """:func:`acceleration_bounds` into ``_lb[:7]``, ``_ub[:7]`` (fast path, same result)."""
+        lb, ub, P, V = self._lb[:7], self._ub[:7], self._Pb, self._Vb
+        qn = qd * self.horizon
+        qn += q
+        qn *= self._k_pos
+        np.subtract(self._C_pos, qn, out=P)  # rows: position lower, upper bound
+        np.multiply(qd, self._inv_tv, out=qn)
+        np.subtract(self._C_vel, qn, out=V)  # rows: velocity lower, upper bound
+        np.maximum(P[0], V[0], out=lb)
+        np.minimum(P[1], V[1], out=ub)
+        if np.less(ub, lb).any():  # rare: a joint beyond a limit; use the reference implementation
+            lo, hi = acceleration_bounds(
+                q, qd, self.q_min, self.q_max, self.qd_max, horizon=self.horizon, vel_horizon=self.vel_horizon
+            )
+            lb[:], ub[:] = lo, hi
+
     def step(self, q: np.ndarray, qd: np.ndarray, target: TaskTarget) -> ControlOutput:
         """Solve one control step at state ``(q, qd)`` for ``target``; never raises on bad numbers."""
         self.n_steps += 1
-        q = np.asarray(q, float)
-        qd = np.asarray(qd, float)
+        q = np.asarray(q, dtype=float)
+        qd = np.asarray(qd, dtype=float)
         t0 = time.perf_counter()
-        if not (np.all(np.isfinite(q)) and np.all(np.isfinite(qd))):
+        if not math.isfinite(q.sum() + qd.sum()):
             return self._fallback(q, qd, "invalid_input", 0.0, 0, 0.0)
-        t = self.dyn.terms(q, qd)
+        dyn = self.dyn
+        A = self._A
+        dyn.compute(q, qd, M_out=A[:, :7])  # the symmetric M goes straight into the equality matrix
         t1 = time.perf_counter()
         t_terms = (t1 - t0) * 1e6
-        p = self.params
+        p = self._params
         hold = target.rot is not None and (p.hold_orientation or target.orientation_required)
-        xdd = self.task_acceleration(t, target, hold)
-        w = np.array([p.w_pos] * 3 + [p.w_rot if hold else 0.0] * 3)
-        if not (np.all(np.isfinite(xdd)) and np.all(np.isfinite(self.q_posture))):
+        # Task acceleration (paper Eq. 7): xdd = Kp e + Kd ed + xdd_d.
+        e, ed, xdd, vel = self._e, self._ed, self._xdd, dyn.vel
+        np.subtract(target.pos, dyn.pos, out=e[:3])
+        np.subtract(target.vel, vel[:3], out=ed[:3])
+        xdd[:3] = target.acc
+        if hold:
+            e[3:] = pin.log3(target.rot @ dyn.rot.T)
+            np.subtract(target.ang_vel, vel[3:], out=ed[3:])
+            xdd[3:] = target.ang_acc
+        else:  # orientation free: only damp the angular velocity (gain kd_rot_free)
+            e[3:] = 0.0
+            np.negative(vel[3:], out=ed[3:])
+            xdd[3:] = 0.0
+        e *= self._kp6[hold]
+        ed *= self._kd6[hold]
+        xdd += e
+        xdd += ed
+        if not math.isfinite(xdd.sum()):
             return self._fallback(q, qd, "invalid_input", 0.0, 0, t_terms)
-        Jw = t.J * w[:, None]
-        qdd_post = p.kp_posture * (self.q_posture - q) - p.kd("posture") * qd
-        H, g = self._H, self._g
-        H[:7, :7] = 2.0 * (t.J.T @ Jw)
-        H[:7, :7] += 2.0 * p.w_posture * np.eye(7)
-        H[7:, 7:] = 2.0 * p.w_tau * np.eye(7)
-        g[:7] = 2.0 * (Jw.T @ (t.Jdqd - xdd)) - 2.0 * p.w_posture * qdd_post
-        g[7:] = 0.0
-        A = self._A
-        A[:, :7] = t.M
-        b = -(t.h + t.damping * qd)
-        lo, hi = acceleration_bounds(
-            q, qd, self.q_min, self.q_max, self.qd_max, horizon=self.horizon, vel_horizon=self.vel_horizon
-        )
-        self._lb[:7], self._ub[:7] = lo, hi
-        self._lb[7:], self._ub[7:] = -self.tau_max, self.tau_max
+        # Objective: H = 2 J^T W J + 2 w_post I (+ 2 w_tau I on tau), g = 2 J^T W (Jdot qd - xdd) - 2 w_post qdd_post.
+        J, Jw, H, g = dyn.J, self._Jw, self._H, self._g
+        np.multiply(J, self._w2[hold], out=Jw)
+        np.dot(Jw.T, J, out=self._HJ)
+        self._HJ += self._H_post
+        H[:7, :7] = self._HJ
+        np.subtract(dyn.Jdqd, xdd, out=self._r)
+        g7 = g[:7]
+        np.dot(Jw.T, self._r, out=g7)
+        tmp = self._tmp7
+        np.subtract(q, self.q_posture, out=tmp)
+        tmp *= self._c_kp_post
+        g7 += tmp
+        np.multiply(qd, self._c_kd_post, out=tmp)
+        g7 += tmp
+        # Equality: M qdd - tau = -(h + D qd).
+        b = self._b
+        np.multiply(dyn.damping, qd, out=b)
+        b += dyn.h
+        np.negative(b, out=b)
+        self._bounds(q, qd)
         try:
             if self._qp is None:
                 self._qp = self._new_qp()
@@ -310,10 +419,11 @@ class QPController:
             return self._fallback(q, qd, f"error: {exc}", (time.perf_counter() - t1) * 1e6, 0, t_terms)
         t_solve = (time.perf_counter() - t1) * 1e6
         res = self._qp.results
-        status = res.info.status
+        info = res.info
+        status = info.status
         x = res.x
-        iters = int(res.info.iter)
-        if status != _SOLVED or not np.all(np.isfinite(x)):
-            return self._fallback(q, qd, status.name, t_solve, iters, t_terms)
-        tau = np.clip(x[7:], -self.tau_max, self.tau_max)
-        return ControlOutput(tau, x[:7].copy(), status.name, False, t_solve, iters, t_terms)
+        if status != _SOLVED or not math.isfinite(x.sum()):
+            return self._fallback(q, qd, status.name, t_solve, int(info.iter), t_terms)
+        tau = np.maximum(x[7:], self._neg_tau_max)
+        np.minimum(tau, self.tau_max, out=tau)
+        return ControlOutput(tau, x[:7].copy(), _SOLVED_NAME, False, t_solve, int(info.iter), t_terms)

@@ -148,6 +148,7 @@ class ArmDynamics:
         self.extra_payload = RigidPayload.zero()
         self._apply_payload()
         self.data = self.model.createData()
+        self._alloc()
         self.damping = np.array(self.model.damping)
         self.q_min = np.array(self.model.lowerPositionLimit)
         self.q_max = np.array(self.model.upperPositionLimit)
@@ -191,28 +192,55 @@ class ArmDynamics:
         self._apply_payload()
 
     # -- terms -----------------------------------------------------------------------------------
-    def terms(self, q: np.ndarray, qd: np.ndarray, frame: int | None = None) -> DynTerms:
-        """M, h, the tool frame's Jacobian, Jdot qd and pose at ``(q, qd)``."""
+    def _alloc(self) -> None:
+        """Preallocated outputs of :meth:`compute` (reused every call)."""
+        self.M = np.zeros((7, 7))
+        self._upper = np.triu(np.ones((7, 7), dtype=bool))
+
+    def compute(
+        self, q: np.ndarray, qd: np.ndarray, frame: int | None = None, M_out: np.ndarray | None = None
+    ) -> None:
+        """One Pinocchio pass at ``(q, qd)``, results in place (the control hot path).
+
+        ``pinocchio.computeAllTerms`` (forward kinematics with zero joint
+        acceleration, joint Jacobians, CRBA, non-linear effects) then the
+        tool frame's placement, Jacobian, velocity and classical acceleration
+        (``LOCAL_WORLD_ALIGNED``). Afterwards: ``self.M`` (7, 7) symmetric
+        (preallocated, overwritten), ``self.h`` (7,) (a view of ``data.nle``),
+        ``self.J`` (6, 7), ``self.Jdqd`` (6,), ``self.vel`` (6,), ``self.pos``
+        (3,), ``self.rot`` (3, 3). The arrays are valid until the next call.
+        ``M_out`` (a (7, 7) array or view, e.g. a block of the QP's equality
+        matrix) receives the symmetric M instead of ``self.M``.
+        """
         model, data = self.model, self.data
         fid = self.tool_frame if frame is None else frame
-        M = pin.crba(model, data, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        h = pin.nonLinearEffects(model, data, q, qd).copy()
-        pin.forwardKinematics(model, data, q, qd, np.zeros(7))
-        pin.updateFramePlacement(model, data, fid)
-        J = pin.computeFrameJacobian(model, data, q, fid, _LWA)
-        a = pin.getFrameClassicalAcceleration(model, data, fid, _LWA)
-        v = pin.getFrameVelocity(model, data, fid, _LWA)
-        oMf = data.oMf[fid]
+        pin.computeAllTerms(model, data, q, qd)
+        Mu = data.M  # upper triangle only
+        M = self.M if M_out is None else M_out
+        np.copyto(M, Mu.T)
+        np.copyto(M, Mu, where=self._upper)
+        self.h = data.nle
+        oMf = pin.updateFramePlacement(model, data, fid)
+        self.J = pin.getFrameJacobian(model, data, fid, _LWA)
+        # data.a holds the zero-acceleration (bias) accelerations after computeAllTerms,
+        # so the frame's classical acceleration is Jdot qd.
+        self.Jdqd = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
+        self.vel = pin.getFrameVelocity(model, data, fid, _LWA).vector
+        self.pos = oMf.translation
+        self.rot = oMf.rotation
+
+    def terms(self, q: np.ndarray, qd: np.ndarray, frame: int | None = None) -> DynTerms:
+        """M, h, the tool frame's Jacobian, Jdot qd and pose at ``(q, qd)`` (fresh copies)."""
+        self.compute(np.asarray(q, float), np.asarray(qd, float), frame)
         return DynTerms(
-            M=M,
-            h=h,
+            M=self.M.copy(),
+            h=np.array(self.h),
             damping=self.damping,
-            J=J.copy(),
-            Jdqd=np.concatenate([a.linear, a.angular]),
-            pos=oMf.translation.copy(),
-            rot=oMf.rotation.copy(),
-            vel=np.concatenate([v.linear, v.angular]),
+            J=np.array(self.J),
+            Jdqd=np.array(self.Jdqd),
+            pos=np.array(self.pos),
+            rot=np.array(self.rot),
+            vel=np.array(self.vel),
         )
 
     def frame_pose(self, q: np.ndarray, frame: int | None = None) -> pin.SE3:

@@ -208,13 +208,15 @@ def add_cup(spec: mujoco.MjSpec, pos: np.ndarray, cup: CupGeometry = CUP) -> muj
     r_mid = cup.inner_radius + cup.wall / 2
     # Tangential half-width: the walls overlap slightly so the ring is closed.
     half_w = r_mid * math.tan(math.pi / n) + cup.wall / 2
+    wall_h = cup.height - cup.base_thickness
     for k in range(n):
         a = 2 * math.pi * k / n
+        # The walls stand on the base disc (only the disc touches the table: 4 contacts, not 100).
         body.add_geom(
             name=f"cup_wall{k}",
             type=mujoco.mjtGeom.mjGEOM_BOX,
-            size=[cup.wall / 2, half_w, cup.height / 2],
-            pos=[r_mid * math.cos(a), r_mid * math.sin(a), cup.height / 2],
+            size=[cup.wall / 2, half_w, wall_h / 2],
+            pos=[r_mid * math.cos(a), r_mid * math.sin(a), cup.base_thickness + wall_h / 2],
             quat=[math.cos(a / 2), 0, 0, math.sin(a / 2)],
             mass=m_wall,
             rgba=[0.8, 0.1, 0.1, 1],
@@ -230,12 +232,15 @@ def build_scene(
     with_gripper: bool = True,
     with_cup: bool = True,
     cup: CupGeometry = CUP,
+    liquid=None,
 ) -> Scene:
     """Compile the workcell.
 
     ``cup_pos`` [m] is where the cup's base stands (default on the table at
     (0.8, -0.15)); ``place_pos`` [m] marks the placing spot (default on the
-    shelf at (0.8, 0.3)), shown as a site ``place_target``.
+    shelf at (0.8, 0.3)), shown as a site ``place_target``. ``liquid`` (a
+    :class:`carefulness.robot.liquid.LiquidParams`) pours the sphere proxy of
+    the liquid into the cup (needs ``with_cup``).
     """
     # Start from the MJCF text, as Pinocchio does, so both engines read the same numbers.
     spec = mujoco.MjSpec.from_string(arm_mjcf())
@@ -262,11 +267,23 @@ def build_scene(
                    rgba=[0.1, 0.8, 0.1, 0.4], group=1)
     if with_cup:
         add_cup(spec, cup_xyz, cup)
+        if liquid is not None:
+            from carefulness.robot.liquid import add_liquid
+
+            add_liquid(spec, cup_xyz, liquid, cup=cup)
+    elif liquid is not None:
+        raise RobotModelError("a liquid needs the cup: build the scene with with_cup=True")
     if with_gripper:
         g = gripper_spec()
         # The scene sets the gripper's contact options (elliptic cone, impratio 10) itself above,
         # so attach finds no conflict.
         spec.attach(g, prefix=GRIPPER_PREFIX, site=spec.site(FLANGE_SITE))
+        # Torsional friction on the finger pads (condim 4; the Menagerie friction's torsional
+        # coefficient, 5 mm): without it a two-pad pinch lets the cup pivot freely about the
+        # axis through the pads as soon as the gripper tilts.
+        for g in spec.geoms:
+            if g.name.startswith(GRIPPER_PREFIX) and "_pad" in g.name:
+                g.condim = 4
         # The gripper's links against the arm's last links are not modelled.
         for a in ("link6", "link7"):
             spec.add_exclude(bodyname1=a, bodyname2=GRIPPER_PREFIX + "base_mount")
@@ -282,4 +299,14 @@ def build_scene(
     qpos[[model0.joint(j).qposadr[0] for j in ARM_JOINTS]] = q_ready
     spec.add_key(name="ready", qpos=list(qpos), ctrl=[0.0] * model0.nu)
     model = spec.compile()
+    if liquid is not None and with_cup:
+        from carefulness.robot.liquid import settle_liquid
+
+        settled = settle_liquid(model, qpos)
+        for name in ("home", "ready"):
+            k = spec.key(name)
+            kq = np.array(k.qpos)
+            kq[settled[0]] = settled[1]
+            k.qpos = list(kq)
+        model = spec.compile()
     return Scene(spec, model, with_gripper)

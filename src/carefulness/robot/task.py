@@ -39,7 +39,10 @@ class TaskParams:
     below ``min_duration`` [s]; ``grip_time`` [s] is the pause while the gripper
     closes or opens; ``grasp_height`` [m] is the grasp point above the cup's
     base; ``approach_offset`` [m] is the stand-off behind the cup along -x;
-    ``lift`` [m] the lifting height.
+    ``lift`` [m] the lifting height; ``place_clearance`` [m] the height above the
+    place at which the gripper opens; ``reorient_time`` [s] the pause above the
+    place (tool held still, grasp orientation required) that brings the cup
+    upright again before it is lowered.
     """
 
     mean_speed: float = 0.25
@@ -49,6 +52,7 @@ class TaskParams:
     approach_offset: float = 0.14
     lift: float = 0.10
     place_clearance: float = 0.004
+    reorient_time: float = 0.4
 
     def duration(self, distance: float, mode: ModeParams) -> float:
         """Duration [s] of a segment of ``distance`` [m] in ``mode``."""
@@ -121,7 +125,8 @@ def pick_and_place(
     close_cmd: float = 255.0,
 ) -> Trajectory:
     """The side-grasp pick and place: approach behind the cup, move in, close, lift, move above
-    the place, descend, open, retreat. ``cup_pos`` / ``place_pos`` [m] are base-centre points."""
+    the place (the only segment whose orientation a mode may leave free), reorient (pause until
+    the cup is upright), descend, open, retreat. ``cup_pos`` / ``place_pos`` [m] are base-centre points."""
     p = params or TaskParams()
     up = np.array([0.0, 0.0, 1.0])
     back = np.array([-p.approach_offset, 0.0, 0.0])
@@ -133,6 +138,7 @@ def pick_and_place(
         ("close", grasp, close_cmd),
         ("lift", grasp + p.lift * up, close_cmd),
         ("transfer", place + p.lift * up, close_cmd),
+        ("reorient", place + p.lift * up, close_cmd),
         ("descend", place, close_cmd),
         ("open", place, open_cmd),
         ("retreat", place + back, open_cmd),
@@ -142,9 +148,12 @@ def pick_and_place(
     for name, there, cmd in waypoints:
         if name in ("close", "open"):
             T = p.grip_time
+        elif name == "reorient":
+            T = p.reorient_time
         else:
             T = p.duration(float(np.linalg.norm(there - here)), mode)
-        # Only the transport is left to the mode; grasping and releasing need the grasp orientation.
-        segs.append(Segment(name, here, there, T, cmd, orientation_required=name not in ("lift", "transfer")))
+        # Only the transport is left to the mode; grasping, lifting, lowering and releasing need
+        # the grasp orientation.
+        segs.append(Segment(name, here, there, T, cmd, orientation_required=name != "transfer"))
         here = there
     return Trajectory(segs, rot)

@@ -1,0 +1,405 @@
+"""One simulated pick and place of the cup, as data: :func:`simulate_pick_place`; and a demo recording.
+
+:func:`simulate_pick_place` builds the workcell (optionally with the liquid
+proxy in the cup), runs the QP controller in MuJoCo physics along the
+pick-and-place task of the requested mode and returns a
+:class:`PickPlaceResult`: outcome (cup error at the place, tilt, spilled
+fraction), timing, controller statistics and a sampled track of the bodies
+for recording. It is deterministic: the same inputs give identical floats
+(MuJoCo and ProxSuite run single-threaded; nothing random is used).
+
+:func:`record_demo` runs one careful and one not-careful pick and place of a
+full cup and saves them in one Rerun recording (``rerun`` is imported only
+there). SI units, world frame of the simulation.
+"""
+
+from __future__ import annotations
+
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from carefulness.robot.controller import CAREFUL, NOT_CAREFUL, ModeParams, QPController, tilt_deg
+from carefulness.robot.dynamics import ArmDynamics
+from carefulness.robot.liquid import LiquidParams, liquid_body_ids, spilled_mask
+from carefulness.robot.scene import (
+    CUP,
+    CUP_BODY,
+    DEFAULT_CUP_POS,
+    DEFAULT_PLACE_POS,
+    GRASP_ROT,
+    GRIPPER_PREFIX,
+    TOOL_UP,
+    build_scene,
+)
+from carefulness.robot.task import TaskParams, pick_and_place
+
+__all__ = ["MODES", "PickPlaceResult", "PickPlaceTrack", "mode_params", "record_demo", "simulate_pick_place"]
+
+#: Handling modes by name (the classifier's labels).
+MODES: dict[str, ModeParams] = {"careful": CAREFUL, "not_careful": NOT_CAREFUL}
+#: Fill level per condition (fraction of the cup's inner height).
+FILL_LEVELS: dict[str, float] = {"empty": 0.0, "half": 0.5, "full": 0.9}
+#: Time [s] simulated after the end of the task so the released cup comes to rest.
+SETTLE_AFTER_S = 0.3
+
+
+def mode_params(mode: str | ModeParams) -> ModeParams:
+    """:class:`ModeParams` of a mode name (``careful``, ``not_careful``) or the params themselves."""
+    if isinstance(mode, ModeParams):
+        return mode
+    try:
+        return MODES[mode]
+    except KeyError as exc:
+        raise ValueError(f"unknown handling mode {mode!r}; expected one of {sorted(MODES)}") from exc
+
+
+def _fill_fraction(fill: str | float) -> float:
+    if isinstance(fill, str):
+        try:
+            return FILL_LEVELS[fill]
+        except KeyError as exc:
+            raise ValueError(f"unknown fill {fill!r}; expected one of {sorted(FILL_LEVELS)} or a fraction") from exc
+    return float(fill)
+
+
+@dataclass(eq=False)
+class PickPlaceTrack:
+    """The run sampled every ``record_every`` steps (plain arrays).
+
+    ``t`` (T,) [s]; ``body_names`` (nb); ``body_pos`` (T, nb, 3) [m];
+    ``body_quat`` (T, nb, 4) xyzw; ``shapes`` per body: ``(kind, size,
+    offset, quat_xyzw)`` in the body frame (``box`` half-extents, ``sphere``
+    radius, ``capsule`` (radius, half-length) along the local z; gripper
+    meshes as their bounding boxes); ``cup_pos`` (T, 3) [m] the cup's
+    *centre* (half its height above its base), ``cup_quat`` (T, 4) xyzw;
+    ``liquid`` (T, n, 3) [m] or None; ``joint_torque`` (T, 7) [N m];
+    ``gripper_tilt_deg`` (T,); ``qp_time_us`` (T,); ``segment`` (T,) task
+    segment names.
+    """
+
+    t: np.ndarray
+    body_names: list[str]
+    body_pos: np.ndarray
+    body_quat: np.ndarray
+    shapes: list[list[tuple]]
+    cup_pos: np.ndarray
+    cup_quat: np.ndarray
+    liquid: np.ndarray | None
+    joint_torque: np.ndarray
+    gripper_tilt_deg: np.ndarray
+    qp_time_us: np.ndarray
+    segment: list[str]
+    cup_size: tuple[float, float] = (CUP.outer_radius, CUP.height)
+
+    def to_robot_track(self, time_offset_s: float = 0.0):
+        """This track as a :class:`carefulness.record.RobotTrack` (imports the recording module)."""
+        from carefulness.record import RobotTrack
+
+        return RobotTrack(
+            t=self.t, body_names=self.body_names, body_pos=self.body_pos, body_quat=self.body_quat,
+            shapes=self.shapes, cup_pos=self.cup_pos, cup_quat=self.cup_quat,
+            joint_torque=self.joint_torque, gripper_tilt_deg=self.gripper_tilt_deg, liquid=self.liquid,
+            time_offset_s=time_offset_s, cup_size=self.cup_size,
+        )
+
+
+@dataclass(eq=False)
+class PickPlaceResult:
+    """Outcome of one simulated pick and place (SI units).
+
+    ``completion_time_s``: duration of the task (approach to retreat);
+    ``release_time_s``: when the gripper starts opening at the place;
+    ``cup_error_m``: distance of the cup's base centre from the place point at
+    the end; ``cup_final_tilt_deg`` / ``peak_cup_tilt_deg``: tilt of the cup's
+    axis from vertical at the end / the largest while carried;
+    ``peak_cup_acc_m_s2``: the largest cup acceleration while carried (from
+    velocity differences over ``record_every`` steps); ``spilled_fraction``,
+    ``n_spilled``, ``n_spheres``: the liquid proxy; ``qp_median_us`` /
+    ``qp_p99_us``: QP time per control step, ``control_median_us`` /
+    ``control_p99_us``: whole control step (Pinocchio + QP);
+    ``n_fallbacks``; ``torque_violations``: steps with a commanded
+    ``|tau| > tau_max`` (0 by construction); ``wall_time_s``: wall-clock time
+    of the run; ``track``: the sampled run.
+    """
+
+    mode: str
+    fill_fraction: float
+    completion_time_s: float
+    release_time_s: float
+    cup_error_m: float
+    cup_final_tilt_deg: float
+    peak_cup_tilt_deg: float
+    peak_gripper_tilt_deg: float
+    peak_cup_acc_m_s2: float
+    spilled_fraction: float
+    n_spilled: int
+    n_spheres: int
+    qp_median_us: float
+    qp_p99_us: float
+    control_median_us: float
+    control_p99_us: float
+    n_fallbacks: int
+    torque_violations: int
+    n_steps: int
+    wall_time_s: float
+    cup_final_pos: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    track: PickPlaceTrack | None = None
+
+    @property
+    def placed(self) -> bool:
+        """The cup stands at the place point (within 3 cm, upright within 10 degrees)."""
+        return self.cup_error_m < 0.03 and self.cup_final_tilt_deg < 10.0
+
+    def summary(self) -> dict[str, float | int | str | bool]:
+        """The scalar outcome as a dict (no track)."""
+        out = {k: v for k, v in self.__dict__.items() if k not in ("track", "cup_final_pos")}
+        out["placed"] = self.placed
+        return out
+
+
+def _quat_xyzw(wxyz: np.ndarray) -> np.ndarray:
+    return np.concatenate([wxyz[..., 1:], wxyz[..., :1]], axis=-1)
+
+
+def _body_shapes(model: mujoco.MjModel, body: int) -> list[tuple]:
+    """Visual shapes of one body in its frame (arm capsules; gripper meshes as bounding boxes)."""
+    out: list[tuple] = []
+    for g in range(model.ngeom):
+        if model.geom_bodyid[g] != body:
+            continue
+        typ = model.geom_type[g]
+        group = model.geom_group[g]
+        pos = model.geom_pos[g].copy()
+        quat = _quat_xyzw(model.geom_quat[g])
+        size = model.geom_size[g]
+        if typ == mujoco.mjtGeom.mjGEOM_CAPSULE and group == 2:
+            out.append(("capsule", (float(size[0]), float(size[1])), tuple(pos), tuple(quat)))
+        elif typ == mujoco.mjtGeom.mjGEOM_MESH and model.geom_contype[g] == 0:
+            aabb = model.geom_aabb[g]  # (centre, half-size) in the geom frame
+            R = np.zeros(9)
+            mujoco.mju_quat2Mat(R, model.geom_quat[g])
+            centre = pos + R.reshape(3, 3) @ aabb[:3]
+            out.append(("box", tuple(float(a) for a in aabb[3:]), tuple(centre), tuple(quat)))
+    return out
+
+
+def simulate_pick_place(
+    mode: str | ModeParams = "careful",
+    fill: str | float = "full",
+    cup_pos: np.ndarray | tuple[float, float, float] = DEFAULT_CUP_POS,
+    place_pos: np.ndarray | tuple[float, float, float] = DEFAULT_PLACE_POS,
+    *,
+    liquid_params: LiquidParams | None = None,
+    task_params: TaskParams | None = None,
+    record_every: int = 10,
+    with_track: bool = True,
+) -> PickPlaceResult:
+    """Simulate one pick and place of the cup in ``mode`` with the cup filled to ``fill``.
+
+    ``mode``: ``"careful"``, ``"not_careful"`` or a :class:`ModeParams`;
+    ``fill``: ``"empty"`` / ``"half"`` / ``"full"`` or a fraction of the cup's
+    inner height (0: no liquid spheres at all); ``cup_pos``, ``place_pos`` [m]:
+    the cup's base centre before and the place point; ``liquid_params``: the
+    sphere proxy (its ``fill_fraction`` is replaced by ``fill``);
+    ``task_params``: timing and geometry of the task; ``record_every``: track
+    sampling period in physics steps (1 ms each). Physics at 1 kHz, one QP per
+    physics step.
+    """
+    params = mode_params(mode)
+    ff = _fill_fraction(fill)
+    lp = liquid_params or LiquidParams()
+    lp = LiquidParams(**{**lp.__dict__, "fill_fraction": ff})
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        scene = build_scene(cup_pos, place_pos, liquid=lp if lp.count() > 0 else None)
+    m = scene.model
+    d = mujoco.MjData(m)
+    scene.reset(d)
+    dyn = ArmDynamics.from_scene(scene, d)
+    qa, va, act, gact = scene.arm_qpos_adr, scene.arm_dof_adr, scene.arm_actuators, scene.gripper_actuator
+    ctrl = QPController(dyn, params, q_posture=d.qpos[qa].copy())
+    site = d.site(scene.tool_site)
+    start = site.xpos.copy()
+    traj = pick_and_place(start, np.asarray(cup_pos, float), np.asarray(place_pos, float), GRASP_ROT, params,
+                          task_params)
+    seg_t0 = np.cumsum([0.0] + [s.duration for s in traj.segments])
+    names = [s.name for s in traj.segments]
+    t_lift = float(seg_t0[names.index("lift")])
+    t_release = float(seg_t0[names.index("open")])
+    liq_ids = liquid_body_ids(m)
+    cup_id = m.body(CUP_BODY).id
+    cup_qvel = m.jnt_dofadr[m.body_jntadr[cup_id]]
+    # Recorded bodies: the arm links and the gripper's bodies.
+    rec_bodies = [b for b in range(1, m.nbody) if m.body(b).name.startswith(("link", GRIPPER_PREFIX))]
+    tau_max = dyn.tau_max
+    dt = m.opt.timestep
+    n = int(round((traj.duration + SETTLE_AFTER_S) / dt))
+    qp_us = np.zeros(n)
+    ctrl_us = np.zeros(n)
+    violations = 0
+    peak_tilt = peak_grip_tilt = peak_acc = 0.0
+    v_prev = d.qvel[cup_qvel : cup_qvel + 3].copy()
+    samples: dict[str, list] = {k: [] for k in ("t", "bp", "bq", "cp", "cq", "liq", "tau", "tilt", "qp", "seg")}
+    target = None
+    grip = 0.0
+    seg = names[0]
+    wall0 = time.perf_counter()
+    for k in range(n):
+        t = k * dt
+        if t <= traj.duration or target is None:
+            target, grip, seg = traj(t)
+        q = d.qpos[qa]
+        qd = d.qvel[va]
+        t0 = time.perf_counter()
+        out = ctrl.step(q, qd, target)
+        ctrl_us[k] = (time.perf_counter() - t0) * 1e6
+        qp_us[k] = out.solve_time_us
+        tau = out.tau
+        if np.any(np.abs(tau) > tau_max):
+            violations += 1
+        d.ctrl[act] = tau
+        d.ctrl[gact] = grip
+        mujoco.mj_step(m, d)
+        if k % record_every == 0:
+            carried = t_lift <= t <= t_release
+            R = d.xmat[cup_id].reshape(3, 3)
+            cup_tilt = float(np.degrees(np.arccos(np.clip(R[2, 2], -1.0, 1.0))))
+            grip_tilt = tilt_deg(site.xmat.reshape(3, 3), TOOL_UP)
+            v = d.qvel[cup_qvel : cup_qvel + 3]
+            acc = float(np.linalg.norm(v - v_prev)) / (record_every * dt)
+            v_prev = v.copy()
+            if carried:
+                peak_tilt = max(peak_tilt, cup_tilt)
+                peak_grip_tilt = max(peak_grip_tilt, grip_tilt)
+                peak_acc = max(peak_acc, acc)
+            if with_track:
+                samples["t"].append(t + dt)
+                samples["bp"].append(d.xpos[rec_bodies].copy())
+                samples["bq"].append(d.xquat[rec_bodies].copy())
+                samples["cp"].append(d.xpos[cup_id] + R[:, 2] * (CUP.height / 2))
+                samples["cq"].append(d.xquat[cup_id].copy())
+                if liq_ids.size:
+                    samples["liq"].append(d.xpos[liq_ids].copy())
+                samples["tau"].append(tau.copy())
+                samples["tilt"].append(grip_tilt)
+                samples["qp"].append(out.solve_time_us)
+                samples["seg"].append(seg)
+    wall = time.perf_counter() - wall0
+    R = d.xmat[cup_id].reshape(3, 3)
+    cup_xyz = d.xpos[cup_id].copy()
+    spilled = spilled_mask(m, d, lp, ids=liq_ids)
+    track = None
+    if with_track:
+        track = PickPlaceTrack(
+            t=np.array(samples["t"]),
+            body_names=[m.body(b).name for b in rec_bodies],
+            body_pos=np.array(samples["bp"]),
+            body_quat=_quat_xyzw(np.array(samples["bq"])),
+            shapes=[_body_shapes(m, b) for b in rec_bodies],
+            cup_pos=np.array(samples["cp"]),
+            cup_quat=_quat_xyzw(np.array(samples["cq"])),
+            liquid=np.array(samples["liq"]) if liq_ids.size else None,
+            joint_torque=np.array(samples["tau"]),
+            gripper_tilt_deg=np.array(samples["tilt"]),
+            qp_time_us=np.array(samples["qp"]),
+            segment=samples["seg"],
+        )
+    return PickPlaceResult(
+        mode=params.name,
+        fill_fraction=ff,
+        completion_time_s=traj.duration,
+        release_time_s=t_release,
+        cup_error_m=float(np.linalg.norm(cup_xyz - np.asarray(place_pos, float))),
+        cup_final_tilt_deg=float(np.degrees(np.arccos(np.clip(R[2, 2], -1.0, 1.0)))),
+        peak_cup_tilt_deg=peak_tilt,
+        peak_gripper_tilt_deg=peak_grip_tilt,
+        peak_cup_acc_m_s2=peak_acc,
+        spilled_fraction=float(spilled.mean()) if spilled.size else 0.0,
+        n_spilled=int(spilled.sum()),
+        n_spheres=int(liq_ids.size),
+        qp_median_us=float(np.median(qp_us)),
+        qp_p99_us=float(np.percentile(qp_us, 99)),
+        control_median_us=float(np.median(ctrl_us)),
+        control_p99_us=float(np.percentile(ctrl_us, 99)),
+        n_fallbacks=ctrl.n_fallbacks,
+        torque_violations=violations,
+        n_steps=n,
+        wall_time_s=wall,
+        cup_final_pos=cup_xyz,
+        track=track,
+    )
+
+
+def record_demo(rrd_path: str | Path, *, record_every: int = 20) -> dict[str, PickPlaceResult]:
+    """Run one careful and one not-careful pick and place of a full cup and save them in one
+    Rerun recording at ``rrd_path`` (written to a temporary name, then renamed).
+
+    Entities, per run ``<mode>`` (``careful``, ``not_careful``), on the ``time``
+    timeline [s] of that run's sim time: ``/<mode>/robot/<body>`` transforms
+    with static boxes / capsules, ``/<mode>/cup`` transform + cylinder,
+    ``/<mode>/liquid`` points, ``/<mode>/plots/torque/tau_<j>`` [N m],
+    ``/<mode>/plots/qp_time_us``, ``/<mode>/plots/gripper_tilt_deg``.
+    Returns the two results.
+    """
+    import rerun as rr
+
+    from carefulness.atomic import atomic_path
+
+    results = {m: simulate_pick_place(m, "full", record_every=record_every) for m in ("careful", "not_careful")}
+    with atomic_path(rrd_path) as tmp:
+        rec = rr.RecordingStream("carefulness:robot_demo", recording_id="carefulness-robot-demo",
+                                 send_properties=False)
+        rec.set_log_time_enabled(False)
+        rec.save(tmp)
+        for mode, res in results.items():
+            tr = res.track
+            assert tr is not None
+            idx = [rr.TimeColumn("time", duration=tr.t)]
+            for b, name in enumerate(tr.body_names):
+                ent = f"/{mode}/robot/{rr.escape_entity_path_part(name)}"
+                rec.send_columns(ent, indexes=idx, columns=rr.Transform3D.columns(
+                    translation=tr.body_pos[:, b], quaternion=tr.body_quat[:, b]))
+                boxes = [s for s in tr.shapes[b] if s[0] == "box"]
+                caps = [s for s in tr.shapes[b] if s[0] == "capsule"]
+                if boxes:
+                    rec.log(ent, rr.Boxes3D(half_sizes=[s[1] for s in boxes], centers=[s[2] for s in boxes],
+                                            quaternions=[s[3] for s in boxes], fill_mode="solid",
+                                            colors=[(200, 200, 210)]), static=True)
+                if caps:
+                    quats = np.array([s[3] for s in caps])
+                    half = np.array([s[1][1] for s in caps])
+                    Rz = np.array([_rot_z(q) for q in quats])
+                    rec.log(ent, rr.Capsules3D(lengths=2 * half, radii=[s[1][0] for s in caps],
+                                               translations=np.array([s[2] for s in caps]) - Rz * half[:, None],
+                                               quaternions=quats, colors=[(255, 107, 10)]), static=True)
+            rec.send_columns(f"/{mode}/cup", indexes=idx, columns=rr.Transform3D.columns(
+                translation=tr.cup_pos, quaternion=tr.cup_quat))
+            rec.log(f"/{mode}/cup", rr.Cylinders3D(lengths=[tr.cup_size[1]], radii=[tr.cup_size[0]],
+                                                   colors=[(220, 40, 40)]), static=True)
+            if tr.liquid is not None:
+                n_t, n_p, _ = tr.liquid.shape
+                rec.log(f"/{mode}/liquid", rr.Points3D.from_fields(radii=[0.007], colors=[(60, 140, 230)]),
+                        static=True)
+                rec.send_columns(f"/{mode}/liquid", indexes=idx, columns=rr.Points3D.columns(
+                    positions=tr.liquid.reshape(-1, 3)).partition([n_p] * n_t))
+            for j in range(7):
+                rec.send_columns(f"/{mode}/plots/torque/tau_{j + 1}", indexes=idx,
+                                 columns=rr.Scalars.columns(scalars=tr.joint_torque[:, j]))
+            rec.send_columns(f"/{mode}/plots/qp_time_us", indexes=idx,
+                             columns=rr.Scalars.columns(scalars=tr.qp_time_us))
+            rec.send_columns(f"/{mode}/plots/gripper_tilt_deg", indexes=idx,
+                             columns=rr.Scalars.columns(scalars=tr.gripper_tilt_deg))
+        rec.flush()
+        rec.disconnect()
+    return results
+
+
+def _rot_z(quat_xyzw: np.ndarray) -> np.ndarray:
+    """The local z axis of a rotation given as an xyzw quaternion."""
+    x, y, z, w = quat_xyzw
+    return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
