@@ -16,6 +16,7 @@ include: "workflow/rules/ingest.smk"
 include: "workflow/rules/kinematics.smk"
 include: "workflow/rules/models.smk"
 include: "workflow/rules/replay.smk"
+include: "workflow/rules/report.smk"
 
 
 rule all:
@@ -31,4 +32,7 @@ rule all:
         fig5=f"{RESULTS}/report/figures/fig5_beliefs.png",
         fig6=f"{RESULTS}/report/figures/fig6_confusion.png",
         sweep=f"{RESULTS}/report/classifier_sweep.csv",
+        table1=f"{RESULTS}/report/table1.md",
+        fig3=f"{RESULTS}/report/figures/fig3_pipeline.png",
+        summary=f"{RESULTS}/report/summary.md",
     default_target: True

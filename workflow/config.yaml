@@ -85,3 +85,20 @@ classifier:
   llr_correlation_time_s: 0.1
   # Prefix-feature logistic-regression baseline: inverse regularisation.
   baseline_C: 1.0
+
+# The simulated KUKA iiwa 14 that handles the cup after each trial.
+robot:
+  # Whose decision picks the robot's mode: paper, llr or baseline.
+  classifier: paper
+  # The person's final point maps into the robot's pick region on the table:
+  # mocap_origin[task] (capture frame, m) lands on pick_center (robot frame,
+  # m); offsets carry over one to one, clipped to +-pick_half_extent.
+  mocap_origin:
+    handover: [0.24, -0.25]
+    pick-place: [0.45, 0.0]
+  pick_center: [0.8, -0.15]
+  pick_half_extent: [0.1, 0.1]
+  # Place location on the shelf (robot frame, m).
+  place: [0.8, 0.3]
+  # Recording period of the robot's track, in 1 ms physics steps.
+  record_every: 20

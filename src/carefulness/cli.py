@@ -306,6 +306,33 @@ def record(
     typer.echo(f"{out_dir}: {n} recordings")
 
 
+@robot_app.command("replay")
+def robot_replay(
+    replay_dir: Path = typer.Argument(..., help="A participant's replay folder (results/replay/<participant>)."),
+    predictions: Path = typer.Option(..., help="The participant's predictions."),
+    rrd_dir: Path = typer.Option(..., help="Folder for <object>/<condition>/<trial>.rrd."),
+    outcomes: Path = typer.Option(..., help="Per-trial robot outcomes Parquet to write."),
+    config: Optional[Path] = ConfigOpt,
+    settings: Optional[str] = SettingsOpt,
+) -> None:
+    """After each trial, the simulated iiwa picks and places the cup in the mode the classifier decided."""
+    from carefulness.stages import robot_participant
+
+    n = robot_participant(replay_dir, predictions, _cfg(config, settings), rrd_dir, outcomes)
+    typer.echo(f"{rrd_dir}: {n} trials handled by the robot")
+
+
+@robot_app.command("demo")
+def robot_demo(
+    rrd: Path = typer.Option(..., "--rrd", help="The .rrd to write."),
+) -> None:
+    """One careful and one not-careful pick and place of a full cup, recorded for the Rerun viewer."""
+    from carefulness.robot.demo import record_demo
+
+    record_demo(rrd)
+    typer.echo(f"{rrd}")
+
+
 @app.command()
 def sweep(
     models: Path = typer.Option(..., help="Folder with the fitted models."),
@@ -319,6 +346,35 @@ def sweep(
 
     frame = classifier_sweep(models, train, _cfg(config, settings), output)
     typer.echo(str(frame))
+
+
+@app.command("report-robot")
+def report_robot(
+    predictions: list[Path] = typer.Option(..., help="Per-participant predictions (repeat)."),
+    outcomes: list[Path] = typer.Option(..., help="Per-participant robot outcomes (repeat)."),
+    rulegraph: Optional[Path] = typer.Option(None, help="DOT from snakemake --rulegraph (Fig. 3)."),
+    out_dir: Path = typer.Option(..., help="results/report"),
+    config: Optional[Path] = ConfigOpt,
+    settings: Optional[str] = SettingsOpt,
+) -> None:
+    """Table I, the robot outcome table, Fig. 3 and Fig. 7."""
+    from carefulness.stages import robot_report
+
+    facts = robot_report(predictions, outcomes, _cfg(config, settings), out_dir, rulegraph)
+    typer.echo(f"{out_dir}: {facts['n_trials']} robot trials reported")
+
+
+@app.command("summary")
+def summary_cmd(
+    results: Path = typer.Option(..., help="The results folder (reads its report tables)."),
+    logs: str = typer.Option(..., help="The logs folder the results came from (named in the summary)."),
+    output: Path = typer.Option(..., "-o", "--output", help="summary.md"),
+) -> None:
+    """summary.md: every headline number of the paper beside ours."""
+    from carefulness.stages import summary
+
+    summary(results, logs, output)
+    typer.echo(str(output))
 
 
 @app.command("report-classifiers")

@@ -267,3 +267,218 @@ def write_csv(frame: Any, path: str | Path) -> None:
 
 def write_text(path: str | Path, text: str) -> None:
     atomic.write_text(path, text)
+
+
+#: Paper Table I (pick and place, 4 new participants, a new cup, 10 trials per condition).
+PAPER_TABLE_I = {("not_careful", "not_careful"): 0.80, ("not_careful", "careful"): 0.20,
+                 ("careful", "not_careful"): 0.07, ("careful", "careful"): 0.93}
+
+
+def table_i(pred: Any, classifier: str, synthetic: bool) -> tuple[Any, str]:
+    """Table I: the pick-and-place confusion matrix beside the paper's figures (CSV frame, Markdown)."""
+    import polars as pl
+
+    counts, rates = confusion(pred, classifier, "pick-place")
+    rows = []
+    for i, true in enumerate(LABELS):
+        for j, p in enumerate(LABELS):
+            rows.append({"true": ROW_NAMES[true], "predicted": p, "count": int(counts[i, j]),
+                         "rate": round(float(rates[i, j]), 4) if np.isfinite(rates[i, j]) else None,
+                         "paper_rate": PAPER_TABLE_I[(true, p)]})
+    md = ["# Table I: pick and place", ""]
+    if synthetic:
+        md += ["**Data: the SYNTHETIC demo cohort, not real captures.**", ""]
+    md += [f"Classifier: {CLASSIFIER_NAMES[classifier]}. Rows true condition, columns predicted; "
+           "ours: rate (count) | paper.", "",
+           "| true \\ predicted | not careful | careful |", "|---|---|---|"]
+    for i, true in enumerate(LABELS):
+        cells = [f"{rates[i, j]:.2f} ({counts[i, j]}) \\| {PAPER_TABLE_I[(true, LABELS[j])]:.2f}" for j in range(2)]
+        md.append(f"| {ROW_NAMES[true]} | {cells[0]} | {cells[1]} |")
+    return pl.DataFrame(rows), "\n".join(md) + "\n"
+
+
+def outcome_table(outcomes: Any) -> Any:
+    """Spill and completion time by true condition and the robot's mode: what a wrong decision costs."""
+    import polars as pl
+
+    return (
+        outcomes.group_by(["condition", "mode"])
+        .agg(
+            pl.len().alias("n_trials"),
+            pl.col("spilled_fraction").mean().round(4).alias("mean_spilled_fraction"),
+            (pl.col("n_spilled") > 0).mean().round(4).alias("frac_trials_spilling"),
+            pl.col("completion_time_s").mean().round(4).alias("mean_completion_time_s"),
+            pl.col("peak_cup_tilt_deg").mean().round(3).alias("mean_peak_cup_tilt_deg"),
+            pl.col("placed").mean().round(4).alias("frac_placed"),
+            pl.col("n_fallbacks").sum().alias("qp_fallbacks"),
+            pl.col("torque_violations").sum().alias("torque_violations"),
+        )
+        .sort(["condition", "mode"])
+    )
+
+
+def outcome_markdown(table: Any, synthetic: bool) -> str:
+    md = ["# Robot outcomes: what each decision costs", ""]
+    if synthetic:
+        md += ["**Data: the SYNTHETIC demo cohort, not real captures.**", ""]
+    md += ["| cup | robot mode | trials | mean spilled fraction | trials spilling | mean completion [s] | "
+           "mean peak tilt [deg] | placed | QP fallbacks | torque violations |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in table.iter_rows(named=True):
+        md.append(
+            f"| {r['condition']} | {r['mode'].replace('_', ' ')} | {r['n_trials']} | {r['mean_spilled_fraction']:.3f} | "
+            f"{r['frac_trials_spilling']:.2f} | {r['mean_completion_time_s']:.2f} | {r['mean_peak_cup_tilt_deg']:.1f} | "
+            f"{r['frac_placed']:.2f} | {r['qp_fallbacks']} | {r['torque_violations']} |"
+        )
+    return "\n".join(md) + "\n"
+
+
+def rulegraph_figure(dot: str, stem: str | Path) -> None:
+    """Fig. 3: the workflow's rule graph (``snakemake --rulegraph``), laid out in layers.
+
+    Parses the DOT text snakemake prints (nodes with ``label = "rule"``, edges
+    ``a -> b``) and draws it with matplotlib, so no graphviz install is needed.
+    """
+    import re
+
+    skip = {"all", "rulegraph"}  # the target list and this figure's own input
+    labels = {n: lb for n, lb in re.findall(r'^\s*(\d+)\[label = "([^"]+)"', dot, flags=re.M) if lb not in skip}
+    edges = sorted({(a, b) for a, b in re.findall(r"^\s*(\d+) -> (\d+)", dot, flags=re.M)
+                    if a in labels and b in labels})
+    depth = {n: 0 for n in labels}
+    for _ in range(len(labels)):
+        for a, b in edges:
+            depth[b] = max(depth[b], depth[a] + 1)
+    layers: dict[int, list[str]] = {}
+    for n in sorted(labels, key=lambda n: (depth[n], labels[n])):
+        layers.setdefault(depth[n], []).append(n)
+    pos = {}
+    for d, nodes in layers.items():
+        for i, n in enumerate(nodes):
+            pos[n] = ((i - (len(nodes) - 1) / 2) * 1.9, -d)
+    plt = pyplot()
+    width = max(len(v) for v in layers.values()) * 1.9 + 1
+    fig, ax = plt.subplots(figsize=(max(6.0, width * 1.1), 0.9 * (len(layers) + 1)))
+    for a, b in edges:
+        (x0, y0), (x1, y1) = pos[a], pos[b]
+        ax.annotate("", xy=(x1, y1 + 0.18), xytext=(x0, y0 - 0.18),
+                    arrowprops=dict(arrowstyle="->", color="0.45", lw=0.8))
+    for n, (x, y) in pos.items():
+        ax.text(x, y, labels[n], ha="center", va="center", fontsize=8,
+                bbox=dict(boxstyle="round,pad=0.35", fc="#eef3fb", ec="#4a6fa5"))
+    ax.set_xlim(-width / 2, width / 2)
+    ax.set_ylim(-len(layers), 0.6)
+    ax.axis("off")
+    fig.suptitle("Fig. 3: the pipeline (snakemake --rulegraph)", fontsize=9)
+    save(fig, stem)
+
+
+def render_setup(stem: str | Path, width: int = 640, height: int = 480) -> None:
+    """Fig. 7: an offscreen MuJoCo rendering of the simulated pick-and-place setup (full cup).
+
+    Uses ``MUJOCO_GL`` (default ``egl``; ``osmesa`` where there is no EGL).
+    """
+    import os
+
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    import mujoco
+
+    from carefulness.robot.liquid import LiquidParams
+    from carefulness.robot.scene import build_scene
+
+    scene = build_scene(liquid=LiquidParams(fill_fraction=0.9))
+    m = scene.model
+    d = mujoco.MjData(m)
+    scene.reset(d)
+    mujoco.mj_forward(m, d)
+    renderer = mujoco.Renderer(m, height, width)
+    cam = mujoco.MjvCamera()
+    cam.lookat[:] = [0.6, 0.05, 0.45]
+    cam.distance, cam.azimuth, cam.elevation = 1.9, 215.0, -25.0
+    renderer.update_scene(d, cam)
+    img = renderer.render()
+    renderer.close()
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(width / 150, height / 150))
+    ax.imshow(img)
+    ax.axis("off")
+    ax.set_title("Fig. 7: the simulated setup: iiwa 14 + Robotiq 2F-85, cup on the table, place spot on the shelf",
+                 fontsize=7)
+    save(fig, stem, formats=("png",))
+
+
+#: Paper headline numbers quoted in summary.md (Duarte et al. 2020).
+PAPER = {
+    "table_i": "empty: 0.80 not careful / 0.20 careful; full: 0.07 not careful / 0.93 careful",
+    "convergence": "20 to 40 steps",
+    "fig2": "careful (full) reaches last longer and peak lower than not careful (empty)",
+    "fig6": "confusion matrices of the training set (3 participants, red cup) and the test set (3 new participants, 2 new cups)",
+}
+
+
+def summary_markdown(
+    *,
+    synthetic: bool,
+    data_source: str,
+    n_trials: int,
+    n_rejected: int,
+    fig2: Any,
+    confusion_rows_: Any,
+    table1: Any,
+    outcomes: Any,
+    anticipation_: Any,
+    models: dict[str, Any],
+    decisions: Any,
+) -> str:
+    """Every headline number of the paper beside ours, and which data they came from."""
+    import polars as pl
+
+    L = ["# carefulness: summary", ""]
+    if synthetic:
+        L += ["> **All numbers below come from the SYNTHETIC demo cohort bundled in logs/ "
+              "(virtual participants from `carefulness synth`), not from real captures.** "
+              "They show the pipeline works; they are not evidence about people.", ""]
+    L += [f"Data: {data_source}. Accepted trials: {n_trials}; rejected files: {n_rejected} "
+          "(see ingest/rejected.tsv).", ""]
+    L += ["## Fig. 2: duration and peak speed (handovers, all objects)", "",
+          f"Paper: {PAPER['fig2']}.", "",
+          "| measure | not careful: mean ± s.d. (n) | careful: mean ± s.d. (n) | Welch p |", "|---|---|---|---|"]
+    for r in fig2.filter(pl.col("object") == "all").iter_rows(named=True):
+        L.append(f"| {r['measure']} | {r['mean_not_careful']:.3f} ± {r['std_not_careful']:.3f} ({r['n_not_careful']}) | "
+                 f"{r['mean_careful']:.3f} ± {r['std_careful']:.3f} ({r['n_careful']}) | {r['welch_p']:.2g} |")
+    L += ["", "## Models (Fig. 4)", ""]
+    for label, m in models.items():
+        L.append(f"- {label}: SEDS, K = {m['n_components']}, objective {m['objective']}, "
+                 f"{m['n_trials']} training trials, {m['n_samples']} samples")
+    L += ["", "## Fig. 6: accuracy by classifier and split", "",
+          "| classifier | training | test | pick and place |", "|---|---|---|---|"]
+    for clf, name in CLASSIFIER_NAMES.items():
+        cells = []
+        for split in SPLIT_NAMES:
+            d = confusion_rows_.filter((pl.col("classifier") == clf) & (pl.col("split") == split))
+            n = int(d["count"].sum())
+            ok = int(d.filter(pl.col("true_label") == pl.col("predicted_label"))["count"].sum())
+            cells.append(f"{ok / n:.2f} ({ok}/{n})" if n else "n/a")
+        L.append(f"| {name} | " + " | ".join(cells) + " |")
+    L += ["", "## Table I: pick and place", "", f"Paper: {PAPER['table_i']}.", "",
+          "| true | predicted | ours (count) | paper |", "|---|---|---|---|"]
+    for r in table1.iter_rows(named=True):
+        rate = "n/a" if r["rate"] is None else f"{r['rate']:.2f}"
+        L.append(f"| {r['true']} | {r['predicted'].replace('_', ' ')} | {rate} ({r['count']}) | {r['paper_rate']:.2f} |")
+    L += ["", "## Decision time", "", f"Paper: the belief converges in {PAPER['convergence']} (at 120 Hz: 0.17 to 0.33 s).", "",
+          "| classifier | median decision step | median decision time [s] |", "|---|---|---|"]
+    for r in decisions.iter_rows(named=True):
+        L.append(f"| {CLASSIFIER_NAMES[r['classifier']]} | {r['median_step']:.0f} | {r['median_time_s']:.3f} |")
+    if anticipation_.height:
+        L += ["", "## Anticipation (test set): accuracy from the motion observed so far", "",
+              "| t [s] | " + " | ".join(CLASSIFIER_NAMES) + " |", "|---|" + "---|" * len(CLASSIFIER_NAMES)]
+        d = anticipation_.filter((pl.col("split") == "test") & pl.col("t_s").is_in([0.1, 0.2, 0.3, 0.5, 0.8, 1.0]))
+        for r in d.iter_rows(named=True):
+            L.append(f"| {r['t_s']:.1f} | " + " | ".join(f"{r[c]:.2f}" for c in CLASSIFIER_NAMES) + " |")
+    if outcomes.height:
+        L += ["", "## Robot outcomes (what a decision costs)", "",
+              "| cup | mode | trials | mean spilled | mean completion [s] | torque violations |", "|---|---|---|---|---|---|"]
+        for r in outcomes.iter_rows(named=True):
+            L.append(f"| {r['condition']} | {r['mode'].replace('_', ' ')} | {r['n_trials']} | "
+                     f"{r['mean_spilled_fraction']:.3f} | {r['mean_completion_time_s']:.2f} | {r['torque_violations']} |")
+    return "\n".join(L) + "\n"

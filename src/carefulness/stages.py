@@ -565,6 +565,22 @@ def classifier_report(predictions: list[Path], replay_dirs: list[Path], out_dir:
     return {"n_trials": pred.height // 3, "synthetic": synthetic}
 
 
+def _decisions(pred: Any, obj: str, condition: str, trial: str) -> tuple[Any, dict[str, dict[str, Any]]]:
+    """One trial's prediction rows and its decisions by classifier (for the recordings)."""
+    import polars as pl
+
+    mine = pred.filter((pl.col("object") == obj) & (pl.col("condition") == condition) & (pl.col("trial") == trial))
+    decisions = {
+        r["classifier"]: {
+            "label": r["predicted_label"],
+            "decision_step": r["decision_step"],
+            "decision_time_s": r["decision_time_s"],
+        }
+        for r in mine.iter_rows(named=True)
+    }
+    return mine, decisions
+
+
 def record_participant(replay_dir: Path, predictions: Path, out_dir: Path) -> int:
     """One Rerun recording per trial of one participant, from its replay tables."""
     import polars as pl
@@ -579,15 +595,7 @@ def record_participant(replay_dir: Path, predictions: Path, out_dir: Path) -> in
         o, c, t = f.parent.parent.name, f.parent.name, f.stem
         p = replay_dir.name
         steps = pl.read_parquet(f)
-        mine = pred.filter((pl.col("object") == o) & (pl.col("condition") == c) & (pl.col("trial") == t))
-        decisions = {
-            r["classifier"]: {
-                "label": r["predicted_label"],
-                "decision_step": r["decision_step"],
-                "decision_time_s": r["decision_time_s"],
-            }
-            for r in mine.iter_rows(named=True)
-        }
+        mine, decisions = _decisions(pred, o, c, t)
         record_trial(
             out_dir / o / c / f"{t}.rrd",
             trial_key=f"{p}/{o}/{c}/{t}",
@@ -645,3 +653,180 @@ def classifier_sweep(models_dir: Path, train: Path, cfg: dict[str, Any], out: Pa
     with atomic.atomic_path(out) as tmp:
         frame.write_csv(tmp, float_precision=4)
     return frame
+
+
+def cup_position(final_xy: Any, task: str, cfg: dict[str, Any]) -> tuple[float, float, float]:
+    """Where the robot finds the cup [m, robot base frame]: the person's final point, mapped.
+
+    ``robot.mocap_origin[task]`` (capture frame, m) maps to the centre of the
+    robot's pick region ``robot.pick_center``; offsets from it carry over
+    one to one, clipped to ``robot.pick_half_extent``. The height is the
+    table's top in the robot scene.
+    """
+    import numpy as np
+
+    from carefulness.robot.scene import TABLE_TOP_Z
+
+    origin = np.asarray(get(cfg, f"robot.mocap_origin.{task}"), float)
+    centre = np.asarray(get(cfg, "robot.pick_center"), float)
+    half = np.asarray(get(cfg, "robot.pick_half_extent"), float)
+    xy = centre + np.clip(np.asarray(final_xy, float)[:2] - origin, -half, half)
+    return (float(xy[0]), float(xy[1]), TABLE_TOP_Z)
+
+
+def robot_participant(
+    replay_dir: Path, predictions: Path, cfg: dict[str, Any], rrd_dir: Path, outcomes: Path
+) -> int:
+    """Every trial of one participant: the robot handles the cup as the classifier decided.
+
+    When the recorded motion ends, the simulated iiwa (1 kHz) picks the cup
+    with the trial's fill where the person left it (:func:`cup_position`)
+    and places it at ``robot.place``, in the mode the ``robot.classifier``
+    decided. Writes one Rerun recording per trial (person, beliefs and robot
+    on one timeline) and one outcome row per trial.
+    """
+    import numpy as np
+    import polars as pl
+
+    from carefulness.record import record_trial
+    from carefulness.robot.demo import simulate_pick_place
+    from carefulness.robot.scene import SHELF_TOP_Z
+
+    pred = pl.read_parquet(predictions)
+    chooser = str(get(cfg, "robot.classifier"))
+    place = tuple(float(v) for v in get(cfg, "robot.place")) + (SHELF_TOP_Z,)
+    record_every = int(get(cfg, "robot.record_every"))
+    replay_dir, rrd_dir = Path(replay_dir), Path(rrd_dir)
+    rrd_dir.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for f in sorted(replay_dir.glob("*/*/*.parquet")):
+        p, o, c, t = replay_dir.name, f.parent.parent.name, f.parent.name, f.stem
+        steps = pl.read_parquet(f)
+        mine, decisions = _decisions(pred, o, c, t)
+        decided = decisions.get(chooser, {}).get("label")
+        # A tie (no label) is handled carefully: the safe default for a robot.
+        mode = "not_careful" if decided == "not_careful" else "careful"
+        fill = c if c in ("empty", "half", "full") else "empty"
+        task = str(steps["task"][0])
+        final_xy = np.array([steps["px"][-1], steps["py"][-1]])
+        cup = cup_position(final_xy, task, cfg)
+        res = simulate_pick_place(mode, fill, cup, place, record_every=record_every, with_track=True)
+        t_end = float(steps["t"][-1])
+        record_trial(
+            rrd_dir / o / c / f"{t}.rrd",
+            trial_key=f"{p}/{o}/{c}/{t}",
+            steps=steps,
+            decisions=decisions,
+            synthetic=bool(steps["synthetic"][0]),
+            robot=res.track.to_robot_track(time_offset_s=t_end) if res.track is not None else None,
+        )
+        summary = res.summary()
+        rows.append(
+            {
+                "participant": p, "object": o, "condition": c, "trial": t, "task": task,
+                "synthetic": bool(steps["synthetic"][0]),
+                "split": mine["split"][0] if mine.height else "",
+                "true_label": mine["true_label"][0] if mine.height else None,
+                "classifier": chooser, "mode": mode,
+                "decision_time_s": decisions.get(chooser, {}).get("decision_time_s"),
+                "cup_x": cup[0], "cup_y": cup[1],
+                **{k: summary[k] for k in ROBOT_OUTCOME_FIELDS},
+            }
+        )
+    frame = pl.DataFrame(rows) if rows else pl.DataFrame()
+    with atomic.atomic_path(outcomes) as tmp:
+        frame.write_parquet(tmp, statistics=False)
+    return len(rows)
+
+
+#: Per-trial robot outcomes kept in results/robot/<participant>.parquet.
+ROBOT_OUTCOME_FIELDS = (
+    "completion_time_s",
+    "spilled_fraction",
+    "n_spilled",
+    "n_spheres",
+    "peak_cup_tilt_deg",
+    "peak_gripper_tilt_deg",
+    "peak_cup_acc_m_s2",
+    "cup_error_m",
+    "cup_final_tilt_deg",
+    "placed",
+    "qp_median_us",
+    "qp_p99_us",
+    "control_median_us",
+    "control_p99_us",
+    "n_fallbacks",
+    "torque_violations",
+)
+
+
+def robot_report(
+    predictions: list[Path], outcomes: list[Path], cfg: dict[str, Any], out_dir: Path, rulegraph: Path | None = None
+) -> dict[str, Any]:
+    """Table I, the outcome table, Fig. 3 (from a rule-graph DOT file) and Fig. 7 under ``out_dir``."""
+    import polars as pl
+
+    from carefulness import report
+
+    out_dir = Path(out_dir)
+    pred = read_predictions(predictions)
+    synthetic = bool(pred["synthetic"].any()) if pred.height else False
+    chooser = str(get(cfg, "robot.classifier"))
+    t1, t1md = report.table_i(pred, chooser, synthetic)
+    report.write_csv(t1, out_dir / "table1.csv")
+    report.write_text(out_dir / "table1.md", t1md)
+    frames = [pl.read_parquet(p) for p in sorted(outcomes)]
+    frames = [f for f in frames if f.height]
+    outc = pl.concat(frames).sort(["participant", "object", "condition", "trial"]) if frames else pl.DataFrame()
+    report.write_csv(outc, out_dir / "robot_outcomes.csv")
+    table = report.outcome_table(outc)
+    report.write_csv(table, out_dir / "outcomes.csv")
+    report.write_text(out_dir / "outcomes.md", report.outcome_markdown(table, synthetic))
+    if rulegraph is not None:
+        report.rulegraph_figure(Path(rulegraph).read_text(encoding="utf-8"), out_dir / "figures" / "fig3_pipeline")
+    report.render_setup(out_dir / "figures" / "fig7_setup")
+    return {"synthetic": synthetic, "n_trials": outc.height}
+
+
+def summary(results: Path, logs: str, out: Path) -> None:
+    """``summary.md``: every headline number of the paper beside ours (reads the report tables)."""
+    import json
+
+    import polars as pl
+
+    from carefulness import report
+
+    results = Path(results)
+    rep = results / "report"
+    pred = pl.read_csv(rep / "predictions.csv")
+    synthetic = bool(pred["synthetic"].any()) if pred.height else False
+    models = {}
+    for label in ("not_careful", "careful"):
+        doc = json.loads((results / "models" / f"{label}.json").read_text(encoding="utf-8"))
+        prov = doc.get("provenance", {})
+        models[label] = {
+            "n_components": doc["estimator_params"]["n_components"],
+            "objective": doc["estimator_params"]["objective"],
+            "n_trials": prov.get("n_trials"),
+            "n_samples": prov.get("n_samples"),
+        }
+    decisions = (
+        pred.group_by("classifier")
+        .agg(pl.col("decision_step").median().alias("median_step"), pl.col("decision_time_s").median().alias("median_time_s"))
+        .sort("classifier")
+    )
+    rejected = pl.read_csv(results / "ingest" / "rejected.tsv", separator="\t")
+    text = report.summary_markdown(
+        synthetic=synthetic,
+        data_source=f"{'the synthetic demo cohort in ' if synthetic else ''}{logs}/",
+        n_trials=pred.height // 3,
+        n_rejected=rejected.height,
+        fig2=pl.read_csv(rep / "fig2_duration_speed.csv"),
+        confusion_rows_=pl.read_csv(rep / "confusion.csv"),
+        table1=pl.read_csv(rep / "table1.csv"),
+        outcomes=pl.read_csv(rep / "outcomes.csv"),
+        anticipation_=pl.read_csv(rep / "anticipation.csv"),
+        models=models,
+        decisions=decisions,
+    )
+    report.write_text(out, text)

@@ -1,5 +1,5 @@
-# Replay: every accepted trial through the three classifiers; one Rerun
-# recording per trial; the classifier reports (Fig. 5, Fig. 6, anticipation).
+# Replay: every accepted trial through the three classifiers; the robot
+# handles the cup as decided, one Rerun recording per trial; the classifier reports (Fig. 5, Fig. 6, anticipation).
 
 TRAIN_PARTICIPANTS = [p for p in config["split"]["train"]["participants"] if p in PARTICIPANT_IDS]
 
@@ -37,17 +37,20 @@ rule replay:
         "--settings {params.settings} > {log:q} 2>&1"
 
 
-rule record:
+rule robot:
     input:
         replay=f"{RESULTS}/replay/{{participant}}",
         predictions=f"{RESULTS}/predictions/{{participant}}.parquet",
     output:
         rrd=directory(f"{RESULTS}/rrd/{{participant}}"),
+        outcomes=f"{RESULTS}/robot/{{participant}}.parquet",
+    params:
+        settings=settings("robot"),
     log:
-        f"{RESULTS}/logs/record/{{participant}}.log",
+        f"{RESULTS}/logs/robot/{{participant}}.log",
     shell:
-        "carefulness record {input.replay:q} --predictions {input.predictions:q} "
-        "--out-dir {output.rrd:q} > {log:q} 2>&1"
+        "carefulness robot replay {input.replay:q} --predictions {input.predictions:q} "
+        "--rrd-dir {output.rrd:q} --outcomes {output.outcomes:q} --settings {params.settings} > {log:q} 2>&1"
 
 
 rule report_classifiers:

@@ -3,8 +3,13 @@ title: carefulness workflow configuration
 description: workflow/config.yaml; every split, gain, rate and threshold lives here.
 type: object
 additionalProperties: false
-required: [logs, results, strict, seed, tasks, ingest, kinematics, split, models, classifier]
+required: [logs, results, strict, seed, tasks, ingest, kinematics, split, models, classifier, robot]
 definitions:
+  point2:
+    type: array
+    items: {type: number}
+    minItems: 2
+    maxItems: 2
   point3:
     type: array
     items: {type: number}
@@ -90,3 +95,20 @@ properties:
       eps: {type: number, exclusiveMinimum: 0}
       dt: {type: number, exclusiveMinimum: 0}
       llr_threshold: {type: number, exclusiveMinimum: 0}
+  robot:
+    type: object
+    additionalProperties: false
+    required: [classifier, mocap_origin, pick_center, pick_half_extent, place, record_every]
+    properties:
+      classifier: {enum: [paper, llr, baseline]}
+      mocap_origin:
+        type: object
+        additionalProperties: false
+        required: [handover, pick-place]
+        properties:
+          handover: {$ref: "#/definitions/point2"}
+          pick-place: {$ref: "#/definitions/point2"}
+      pick_center: {$ref: "#/definitions/point2"}
+      pick_half_extent: {$ref: "#/definitions/point2"}
+      place: {$ref: "#/definitions/point2"}
+      record_every: {type: integer, minimum: 1}
