@@ -37,9 +37,22 @@ def log_gaussian(residuals: NDArray[np.float64], chol: NDArray[np.float64]) -> N
     """
     d = residuals.shape[-1]
     linv = np.linalg.inv(chol)
-    z = np.einsum("kij,nkj->nki", linv, residuals)
+    z = batched_matvec(linv, residuals)
     logdet = np.sum(np.log(np.diagonal(chol, axis1=-2, axis2=-1)), axis=-1)
-    return -0.5 * d * LOG_2PI - logdet[None, :] - 0.5 * np.einsum("nki,nki->nk", z, z)
+    return -0.5 * d * LOG_2PI - logdet[None, :] - 0.5 * np.sum(z * z, axis=-1)
+
+
+def batched_matvec(M: NDArray[np.float64], r: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``M_k r_nk``: M (K, D, D), r (n, K, D) -> (n, K, D); loops over the (small) D."""
+    out = M[None, :, :, 0] * r[:, :, None, 0]
+    for j in range(1, r.shape[-1]):
+        out = out + M[None, :, :, j] * r[:, :, None, j]
+    return out
+
+
+def linear_terms(A: NDArray[np.float64], X: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``A_k x_n``: A (K, D_out, D_in), X (n, D_in) -> (n, K, D_out), as a batched matmul."""
+    return np.matmul(X, np.swapaxes(A, -1, -2)).transpose(1, 0, 2)
 
 
 def weighted_log_densities(

@@ -1,0 +1,203 @@
+"""LASA handwriting benchmark of SEDS (26 single-pattern shapes).
+
+Protocol (per shape, per repetition ``r`` with seed ``seed + r``):
+
+* demonstrations 1-4 train, 5-7 test (1-based, dataset order);
+* the model is fitted on the training demonstrations subsampled every
+  ``step`` samples (the original toolbox also subsamples); K chosen by BIC
+  (``k="bic"``: BIC of a full-covariance GaussianMixture on the rescaled joint
+  data, ``k_range``, on the demonstrations subsampled every ``bic_step``) or
+  fixed (``k=int``);
+* **velocity RMSE** [mm/s]: for each dimension, sqrt of the mean squared error
+  of the predicted velocity at *all* the demonstration positions, then the
+  mean over the 2 dimensions;
+* **edot**: mean over samples of ``1 - cos(angle(predicted, demonstrated))``,
+  over samples whose demonstrated velocity is non-zero (a zero prediction
+  counts as cos = 0);
+* **DTW** [mm]: a rollout (RK4, the test demonstration's dt, as many samples as
+  the demonstration has left) from each test demonstration's 20th sample,
+  against the demonstration from that sample on; dynamic time warping with a
+  Euclidean point cost, *normalised by the length of the optimal warping
+  path* (its number of matched pairs; so: the mean distance between matched
+  points), mean over the 3
+  test demonstrations;
+* fit time [s] (wall clock, including K selection) and the chosen K.
+
+Aggregates are mean and std over all (shape, repetition) rows.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..ds.lasa import SHAPES, load_shape
+from ..ds.rollout import rollout
+from ..ds.seds import SEDS, select_n_components_bic
+
+#: Original SEDS on this split (MSE objective, K by BIC, 10 repetitions), as given.
+REFERENCE = {
+    "method": "original SEDS (MSE objective, K by BIC, demos 1-4 train / 5-7 test, 10 repetitions)",
+    "train_rmse": (3.58, 1.21),
+    "test_rmse": (6.34, 6.71),
+    "train_edot": (0.066, 0.071),
+    "test_edot": (0.099, 0.062),
+    "k": (5.7, 2.2),
+    "worst_shapes": ["Line", "JShape_2", "Zshape"],
+}
+
+
+def dtw_distance(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
+    """DTW between trajectories a (n, d) and b (m, d), Euclidean cost, divided by the warping-path length.
+
+    Steps (1, 1), (1, 0), (0, 1). Row by row, the horizontal moves are a
+    min-plus scan solved with a cumulative sum and ``minimum.accumulate``, so
+    each row is vectorised; the path length (number of matched pairs) is
+    carried along the optimal path.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    n, m = len(a), len(b)
+    C = np.sqrt(np.sum((a[:, None, :] - b[None, :, :]) ** 2, axis=-1))
+    idx = np.arange(m)
+    # row 0: only horizontal moves from (0, 0)
+    prev = np.cumsum(C[0])
+    prev_len = idx + 1.0
+    for i in range(1, n):
+        c = C[i]
+        diag = np.concatenate([[np.inf], prev[:-1]])
+        diag_len = np.concatenate([[0.0], prev_len[:-1]])
+        use_diag = diag <= prev
+        t = c + np.where(use_diag, diag, prev)  # arrive at (i, j) from row i-1
+        t_len = np.where(use_diag, diag_len, prev_len) + 1.0
+        S = np.cumsum(c)
+        vals = t - S  # D[i, j] = S_j + min_{l <= j} (t_l - S_l)
+        run = np.minimum.accumulate(vals)
+        arg = np.maximum.accumulate(np.where(vals <= run, idx, 0))
+        prev = S + run
+        prev_len = t_len[arg] + (idx - arg)
+    return float(prev[-1] / prev_len[-1])
+
+
+def velocity_rmse(pred: NDArray[np.float64], true: NDArray[np.float64]) -> float:
+    """Per-dimension RMSE averaged over dimensions (same unit as the velocities)."""
+    return float(np.mean(np.sqrt(np.mean((pred - true) ** 2, axis=0))))
+
+
+def edot(pred: NDArray[np.float64], true: NDArray[np.float64]) -> float:
+    """Mean of 1 - cos(angle) between predicted and true velocities (rows with |true| > 0)."""
+    nt = np.linalg.norm(true, axis=1)
+    npd = np.linalg.norm(pred, axis=1)
+    ok = nt > 0
+    cos = np.sum(pred[ok] * true[ok], axis=1) / np.maximum(nt[ok] * npd[ok], 1e-300)
+    cos = np.where(npd[ok] > 0, cos, 0.0)
+    return float(np.mean(1.0 - cos))
+
+
+def _shape_row(
+    name: str, objective: str, k: int | str, seed: int, step: int, bic_step: int, k_range: range, model_kw: dict
+) -> dict[str, Any]:
+    demos = load_shape(name)
+    train, test = demos[:4], demos[4:]
+    X = np.vstack([d.pos[::step] for d in train])
+    V = np.vstack([d.vel[::step] for d in train])
+    t0 = time.perf_counter()
+    if k == "bic":
+        Xb = np.vstack([d.pos[::bic_step] for d in train])
+        Vb = np.vstack([d.vel[::bic_step] for d in train])
+        kk, _ = select_n_components_bic(Xb, Vb, k_range, criterion_model="gmm", random_state=seed)
+    else:
+        kk = int(k)
+    model = SEDS(n_components=kk, objective=objective, random_state=seed, **model_kw).fit(X, V)
+    fit_time = time.perf_counter() - t0
+    Xtr, Vtr = np.vstack([d.pos for d in train]), np.vstack([d.vel for d in train])
+    Xte, Vte = np.vstack([d.pos for d in test]), np.vstack([d.vel for d in test])
+    ptr, pte = model.velocity(Xtr), model.velocity(Xte)
+    dtws = []
+    for d in test:
+        ref = d.pos[19:]
+        traj = rollout(model, ref[0], d.dt, n_steps=len(ref) - 1)[:, 0, :]
+        dtws.append(dtw_distance(traj, ref))
+    return {
+        "shape": name,
+        "seed": seed,
+        "k": kk,
+        "fit_time_s": fit_time,
+        "n_iter": model.n_iter_,
+        "converged": model.converged_,
+        "train_rmse": velocity_rmse(ptr, Vtr),
+        "test_rmse": velocity_rmse(pte, Vte),
+        "train_edot": edot(ptr, Vtr),
+        "test_edot": edot(pte, Vte),
+        "test_dtw": float(np.mean(dtws)),
+    }
+
+
+METRICS = ("train_rmse", "test_rmse", "train_edot", "test_edot", "test_dtw", "k", "fit_time_s")
+
+
+def run(
+    shapes: list[str] | None = None,
+    repetitions: int = 1,
+    objective: str = "mse",
+    k: int | str = "bic",
+    seed: int = 0,
+    *,
+    step: int = 5,
+    bic_step: int = 25,
+    k_range: range = range(1, 11),
+    **model_kw: Any,
+) -> dict[str, Any]:
+    """Run the benchmark; returns ``{"config", "rows", "aggregate", "reference", "total_time_s"}``.
+
+    ``aggregate[metric] = {"mean", "std"}`` over all rows; ``rows`` has one
+    dict per (shape, repetition); ``model_kw`` go to ``SEDS``.
+    """
+    shapes = list(SHAPES) if shapes is None else list(shapes)
+    t0 = time.perf_counter()
+    rows = [
+        _shape_row(name, objective, k, seed + r, step, bic_step, k_range, model_kw)
+        for r in range(repetitions)
+        for name in shapes
+    ]
+    agg = {}
+    for mtr in METRICS:
+        v = np.array([row[mtr] for row in rows], dtype=float)
+        agg[mtr] = {"mean": float(v.mean()), "std": float(v.std())}
+    return {
+        "config": {
+            "shapes": shapes,
+            "repetitions": repetitions,
+            "objective": objective,
+            "k": k,
+            "seed": seed,
+            "step": step,
+            "bic_step": bic_step,
+            "k_range": [k_range.start, k_range.stop],
+            "model_kw": model_kw,
+        },
+        "rows": rows,
+        "aggregate": agg,
+        "reference": REFERENCE,
+        "total_time_s": time.perf_counter() - t0,
+    }
+
+
+def format_table(result: dict[str, Any]) -> str:
+    """A plain-text table of the rows, the aggregate (mean +- std) and the reference."""
+    cols = ("k", "train_rmse", "test_rmse", "train_edot", "test_edot", "test_dtw", "fit_time_s")
+    w = 14
+    lines = ["shape".ljust(18) + "".join(c.rjust(w) for c in cols)]
+    for r in result["rows"]:
+        lines.append(f"{r['shape']:<18}" + "".join(f"{float(r[c]):{w}.3f}" for c in cols))
+    a = result["aggregate"]
+    lines.append("mean +- std".ljust(18) + "".join(f"{a[c]['mean']:.3g}+-{a[c]['std']:.2g}".rjust(w) for c in cols))
+    ref = result["reference"]
+    lines.append(
+        "reference".ljust(18)
+        + "".join((f"{ref[c][0]:.3g}+-{ref[c][1]:.2g}" if c in ref else "-").rjust(w) for c in cols)
+    )
+    return "\n".join(lines)
