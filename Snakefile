@@ -34,5 +34,6 @@ rule all:
         sweep=f"{RESULTS}/report/classifier_sweep.csv",
         table1=f"{RESULTS}/report/table1.md",
         fig3=f"{RESULTS}/report/figures/fig3_pipeline.png",
-        summary=f"{RESULTS}/report/summary.md",
+        summary_md=f"{RESULTS}/report/summary.md",
+        model_selection=f"{RESULTS}/report/model_selection.csv",
     default_target: True

@@ -68,8 +68,12 @@ split:
 
 models:
   # Number of Gaussian components per model, or "bic" to choose by BIC in
-  # [1, max_components].
-  n_components: 3
+  # [1, max_components]. Chosen by leave-one-participant-out on the training
+  # split (results/report/model_selection.csv): with the likelihood objective
+  # the held-out velocity RMSE is lowest and the held-out conditional
+  # log-density levels off at K = 4; the MSE objective fits f(x) as well but
+  # gives far worse densities, which the likelihood-ratio classifier uses.
+  n_components: 4
   max_components: 6
   # SEDS objective: "likelihood" or "mse".
   objective: likelihood

@@ -240,6 +240,19 @@ def fit(
         typer.echo(f"{label}: K={f['n_components']} on {f['n_trials']} trials ({f['n_samples']} samples)")
 
 
+@app.command("model-selection")
+def model_selection_cmd(
+    train: Path = typer.Argument(..., help="results/train.parquet"),
+    output: Path = typer.Option(..., "-o", "--output", help="CSV to write."),
+    config: Optional[Path] = ConfigOpt,
+    settings: Optional[str] = SettingsOpt,
+) -> None:
+    """K and objective by leave-one-participant-out on the training split."""
+    from carefulness.stages import model_selection
+
+    typer.echo(str(model_selection(train, _cfg(config, settings), output)))
+
+
 @app.command()
 def figure(
     name: str = typer.Argument(..., help="fig2 or fig4"),

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import io as _io
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -699,7 +700,8 @@ def robot_participant(
     replay_dir, rrd_dir = Path(replay_dir), Path(rrd_dir)
     rrd_dir.mkdir(parents=True, exist_ok=True)
     rows = []
-    for f in sorted(replay_dir.glob("*/*/*.parquet")):
+    files = sorted(replay_dir.glob("*/*/*.parquet"))
+    for i, f in enumerate(files, start=1):
         p, o, c, t = replay_dir.name, f.parent.parent.name, f.parent.name, f.stem
         steps = pl.read_parquet(f)
         mine, decisions = _decisions(pred, o, c, t)
@@ -721,6 +723,9 @@ def robot_participant(
             robot=res.track.to_robot_track(time_offset_s=t_end) if res.track is not None else None,
         )
         summary = res.summary()
+        # Progress, to the job's log: this is the workflow's longest step.
+        print(f"robot {i}/{len(files)} {p}/{o}/{c}/{t}: {mode}, spilled {res.spilled_fraction:.2f}, "
+              f"{res.wall_time_s:.2f} s", file=sys.stderr, flush=True)
         rows.append(
             {
                 "participant": p, "object": o, "condition": c, "trial": t, "task": task,
@@ -830,3 +835,48 @@ def summary(results: Path, logs: str, out: Path) -> None:
         decisions=decisions,
     )
     report.write_text(out, text)
+
+
+def model_selection(train: Path, cfg: dict[str, Any], out: Path) -> Any:
+    """Leave-one-participant-out on the training split: K and objective, by held-out fit.
+
+    For each objective and K in 1..``models.max_components``, fits each label's
+    model on all training participants but one and scores the held-out
+    participant's trials: velocity RMSE [m/s] of f(x) against xdot, and the
+    mean conditional log-density of xdot given x. Never touches the test set.
+    """
+    import numpy as np
+    import polars as pl
+
+    from carefulness.ds import SEDS
+    from carefulness.trial import LABELS
+
+    df = pl.read_parquet(train)
+    seed = int(get(cfg, "seed"))
+    people = sorted(df["participant"].unique().to_list())
+    rows = []
+    for objective in ("likelihood", "mse"):
+        for k in range(1, int(get(cfg, "models.max_components")) + 1):
+            sq, ll, n = 0.0, 0.0, 0
+            for held in people:
+                for label in LABELS:
+                    fit_d = df.filter((pl.col("participant") != held) & (pl.col("label") == label))
+                    test_d = df.filter((pl.col("participant") == held) & (pl.col("label") == label))
+                    if fit_d.height == 0 or test_d.height == 0:
+                        continue
+                    m = SEDS(n_components=k, objective=objective, random_state=seed).fit(
+                        fit_d["x"].to_numpy()[:, None], fit_d["xdot"].to_numpy()[:, None]
+                    )
+                    X, Y = test_d["x"].to_numpy()[:, None], test_d["xdot"].to_numpy()[:, None]
+                    sq += float(np.sum((m.velocity(X) - Y) ** 2))
+                    ll += float(np.sum(m.conditional_logpdf(X, Y)))
+                    n += X.shape[0]
+            rows.append({
+                "objective": objective, "n_components": k, "n_heldout_samples": n,
+                "heldout_velocity_rmse_m_s": round(float(np.sqrt(sq / max(n, 1))), 5),
+                "heldout_mean_cond_loglik": round(ll / max(n, 1), 4),
+            })
+    frame = pl.DataFrame(rows)
+    with atomic.atomic_path(out) as tmp:
+        frame.write_csv(tmp, float_precision=5)
+    return frame

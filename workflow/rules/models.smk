@@ -54,3 +54,16 @@ rule fig4:
     shell:
         "carefulness figure fig4 --trials {input.trials:q} --summary {input.summary:q} "
         "--models {params.models:q} --out {params.stem:q} --settings {params.settings} > {log:q} 2>&1"
+
+
+rule model_selection:
+    input:
+        train=f"{RESULTS}/train.parquet",
+    output:
+        table=report(f"{RESULTS}/report/model_selection.csv", caption="../report/model_selection.rst", category="Tables"),
+    params:
+        settings=settings("models", "seed"),
+    log:
+        f"{RESULTS}/logs/model_selection.log",
+    shell:
+        "carefulness model-selection {input.train:q} -o {output.table:q} --settings {params.settings} > {log:q} 2>&1"
