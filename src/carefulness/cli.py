@@ -417,6 +417,16 @@ def _bench_done(payload: dict, out: Path) -> None:
     typer.echo(f"{out}")
 
 
+def _load_models(folder: Optional[Path]) -> Optional[list]:
+    """The fitted (not_careful, careful) models from a folder, or None."""
+    if folder is None:
+        return None
+    from carefulness.ds import load_model
+    from carefulness.trial import LABELS
+
+    return [load_model(folder / f"{label}.json") for label in LABELS]
+
+
 @bench_app.command("ingest")
 def bench_ingest(
     json_out: Path = JsonOpt,
@@ -470,13 +480,26 @@ def bench_classifier(
     cfg = _cfg(config, None)
     kw = dict(eps=float(get(cfg, "classifier.eps")), dt=float(get(cfg, "classifier.dt")),
               llr_threshold=float(get(cfg, "classifier.llr_threshold")))
-    loaded = None
-    if models is not None:
-        from carefulness.ds import load_model
-        from carefulness.trial import LABELS
-
-        loaded = [load_model(models / f"{label}.json") for label in LABELS]
+    loaded = _load_models(models)
     _bench_done(run(models=loaded, **kw), json_out)
+
+
+@bench_app.command("replay")
+def bench_replay(
+    json_out: Path = JsonOpt,
+    models: Optional[Path] = typer.Option(None, help="Folder with the fitted models (default: built-in 1-D models)."),
+    trials: Optional[Path] = typer.Option(None, help="results/trials.parquet to draw real trials from."),
+    n_trials: int = typer.Option(6, help="Trials timed (the median is reported)."),
+    config: Optional[Path] = ConfigOpt,
+) -> None:
+    """Per-trial cost of the closed loop: classifier, controller (Pinocchio + QP), physics."""
+    from carefulness.bench.replay import run
+    from carefulness.config import get
+
+    cfg = _cfg(config, None)
+    loaded = _load_models(models)
+    _bench_done(run(models=loaded, trials=trials, n_trials=n_trials, eps=float(get(cfg, "classifier.eps")),
+                    dt=float(get(cfg, "classifier.dt"))), json_out)
 
 
 def main() -> None:  # pragma: no cover - entry point

@@ -1,5 +1,6 @@
 # Shared by every stage: paths, the participants table, and job settings.
 import json
+import os
 import shlex
 from pathlib import Path
 
@@ -9,6 +10,8 @@ from snakemake.exceptions import WorkflowError
 LOGS = Path(config["logs"])
 RESULTS = config["results"].rstrip("/")
 PARTICIPANTS_TSV = LOGS / "participants.tsv"
+# The software of every rule (see the file; ./run uses the uv.lock environment).
+ENV = "../envs/carefulness.yaml"
 
 
 def _read_participants():
@@ -64,3 +67,27 @@ def synthetic_flag(participant):
 def repeat_option(flag, files):
     """``--flag a --flag b``: a list of files for a CLI option that repeats."""
     return " ".join(f"{flag} {shlex.quote(str(f))}" for f in files)
+
+
+def parent_of(name):
+    """params: the folder of a named input or output file (not hard-coded, per the linter)."""
+
+    def get(wildcards, input, output):
+        files = {**dict(input.items()), **dict(output.items())}
+        return os.path.dirname(files[name])
+
+    return get
+
+
+def stem_of(name):
+    """params: a named output file without its suffix (figures write <stem>.png and .svg)."""
+
+    def get(wildcards, output):
+        return os.path.splitext(dict(output.items())[name])[0]
+
+    return get
+
+
+def results_of(wildcards, output):
+    """params: the results folder, as the grandparent of the rule's first output (results/report/<file>)."""
+    return os.path.dirname(os.path.dirname(output[0]))

@@ -13,6 +13,8 @@ rule ingest:
         task=lambda w: task_of(w.participant),
         synthetic=lambda w: synthetic_flag(w.participant),
         settings=settings("tasks", "ingest", "strict"),
+    conda:
+        ENV
     log:
         f"{RESULTS}/logs/ingest/{{participant}}.log",
     shell:

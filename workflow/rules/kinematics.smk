@@ -11,6 +11,8 @@ rule kinematics:
         manifest=f"{RESULTS}/kinematics/{{participant}}.tsv",
     params:
         settings=settings("tasks", "ingest", "kinematics", "strict"),
+    conda:
+        ENV
     log:
         f"{RESULTS}/logs/kinematics/{{participant}}.log",
     shell:
@@ -39,6 +41,8 @@ rule trials:
         + repeat_option("--summary", input.summary)
         + " "
         + repeat_option("--manifest", list(input.ingest) + list(input.kinematics)),
+    conda:
+        ENV
     log:
         f"{RESULTS}/logs/trials.log",
     shell:

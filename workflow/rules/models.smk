@@ -9,8 +9,10 @@ rule fit:
         not_careful=f"{RESULTS}/models/not_careful.json",
         careful=f"{RESULTS}/models/careful.json",
     params:
-        out_dir=f"{RESULTS}/models",
+        out_dir=parent_of("careful"),
         settings=settings("split", "models", "seed"),
+    conda:
+        ENV
     log:
         f"{RESULTS}/logs/fit.log",
     shell:
@@ -27,8 +29,10 @@ rule fig2:
         svg=f"{RESULTS}/report/figures/fig2_duration_speed.svg",
         table=report(f"{RESULTS}/report/fig2_duration_speed.csv", caption="../report/fig2.rst", category="Tables"),
     params:
-        stem=f"{RESULTS}/report/figures/fig2_duration_speed",
+        stem=stem_of("png"),
         settings=settings("split"),
+    conda:
+        ENV
     log:
         f"{RESULTS}/logs/fig2.log",
     shell:
@@ -46,9 +50,11 @@ rule fig4:
         png=report(f"{RESULTS}/report/figures/fig4_models.png", caption="../report/fig4.rst", category="Figures"),
         svg=f"{RESULTS}/report/figures/fig4_models.svg",
     params:
-        stem=f"{RESULTS}/report/figures/fig4_models",
-        models=f"{RESULTS}/models",
+        stem=stem_of("png"),
+        models=parent_of("careful"),
         settings=settings("split"),
+    conda:
+        ENV
     log:
         f"{RESULTS}/logs/fig4.log",
     shell:
@@ -63,6 +69,8 @@ rule model_selection:
         table=report(f"{RESULTS}/report/model_selection.csv", caption="../report/model_selection.rst", category="Tables"),
     params:
         settings=settings("models", "seed"),
+    conda:
+        ENV
     log:
         f"{RESULTS}/logs/model_selection.log",
     shell:

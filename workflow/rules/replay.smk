@@ -11,6 +11,8 @@ rule train_set:
         train=f"{RESULTS}/train.parquet",
     params:
         settings=settings("split"),
+    conda:
+        ENV
     log:
         f"{RESULTS}/logs/train_set.log",
     shell:
@@ -27,8 +29,10 @@ rule replay:
         replay=directory(f"{RESULTS}/replay/{{participant}}"),
         predictions=f"{RESULTS}/predictions/{{participant}}.parquet",
     params:
-        models=f"{RESULTS}/models",
+        models=parent_of("careful"),
         settings=settings("split", "classifier"),
+    conda:
+        ENV
     log:
         f"{RESULTS}/logs/replay/{{participant}}.log",
     shell:
@@ -46,6 +50,8 @@ rule robot:
         outcomes=f"{RESULTS}/robot/{{participant}}.parquet",
     params:
         settings=settings("robot"),
+    conda:
+        ENV
     log:
         f"{RESULTS}/logs/robot/{{participant}}.log",
     shell:
@@ -74,7 +80,9 @@ rule report_classifiers:
         inputs=lambda w, input: repeat_option("--predictions", input.predictions)
         + " "
         + repeat_option("--replay", input.replay),
-        out_dir=f"{RESULTS}/report",
+        out_dir=parent_of("predictions"),
+    conda:
+        ENV
     log:
         f"{RESULTS}/logs/report_classifiers.log",
     shell:
@@ -89,8 +97,10 @@ rule sweep:
     output:
         sweep=report(f"{RESULTS}/report/classifier_sweep.csv", caption="../report/sweep.rst", category="Tables"),
     params:
-        models=f"{RESULTS}/models",
+        models=parent_of("careful"),
         settings=settings("split", "classifier"),
+    conda:
+        ENV
     log:
         f"{RESULTS}/logs/sweep.log",
     shell:

@@ -7,11 +7,15 @@ rule rulegraph:
         dot=f"{RESULTS}/report/rulegraph.dot",
     params:
         snakefile=workflow.main_snakefile,
+        logs=LOGS,
+        results=results_of,
+    conda:
+        ENV
     log:
         f"{RESULTS}/logs/rulegraph.log",
     shell:
         "snakemake --snakefile {params.snakefile:q} --rulegraph --forceall --nolock --quiet all "
-        "--config logs={LOGS:q} results={RESULTS:q} > {output.dot:q}.tmp 2> {log:q} "
+        "--config logs={params.logs:q} results={params.results:q} > {output.dot:q}.tmp 2> {log:q} "
         "&& mv {output.dot:q}.tmp {output.dot:q}"
 
 
@@ -33,8 +37,10 @@ rule report_robot:
         inputs=lambda w, input: repeat_option("--predictions", input.predictions)
         + " "
         + repeat_option("--outcomes", input.outcomes),
-        out_dir=f"{RESULTS}/report",
+        out_dir=parent_of("table1"),
         settings=settings("robot"),
+    conda:
+        ENV
     log:
         f"{RESULTS}/logs/report_robot.log",
     shell:
@@ -55,7 +61,12 @@ rule summary:
         careful=f"{RESULTS}/models/careful.json",
     output:
         summary=report(f"{RESULTS}/report/summary.md", caption="../report/summary.rst", category="Summary"),
+    params:
+        logs=LOGS,
+        results=results_of,
+    conda:
+        ENV
     log:
         f"{RESULTS}/logs/summary.log",
     shell:
-        "carefulness summary --results {RESULTS:q} --logs {LOGS:q} -o {output.summary:q} > {log:q} 2>&1"
+        "carefulness summary --results {params.results:q} --logs {params.logs:q} -o {output.summary:q} > {log:q} 2>&1"

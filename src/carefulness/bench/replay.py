@@ -1,0 +1,106 @@
+"""Per-trial cost of the closed loop, split into classifier, controller and physics.
+
+For a sample of trials (from ``results/trials.parquet`` when given, else
+synthetic reaches), times the paper classifier's streaming ``step`` over the
+trial at the capture rate, then one simulated pick and place at 1 kHz in the
+decided mode, whose result carries the summed wall time of the control steps
+(Pinocchio + QP) and of ``mj_step``. Reported as medians over trials, with the
+share of each part and the ratio to a baseline measured in the same process
+(one bare ``mj_step`` of the scene, times the number of physics steps).
+"""
+
+from __future__ import annotations
+
+import platform
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def _trials(trials: Path | None, n: int, seed: int) -> list[tuple[str, np.ndarray, np.ndarray, str]]:
+    """(key, x, xdot, condition) for up to ``n`` trials, drawn reproducibly."""
+    if trials is not None:
+        import polars as pl
+
+        df = pl.read_parquet(trials).filter(pl.col("label").is_not_null())
+        keys = sorted({tuple(r) for r in df.select("participant", "object", "condition", "trial").iter_rows()})
+        rng = np.random.default_rng(seed)
+        pick = sorted(rng.choice(len(keys), size=min(n, len(keys)), replace=False).tolist())
+        out = []
+        for i in pick:
+            p, o, c, t = keys[i]
+            g = df.filter((pl.col("participant") == p) & (pl.col("object") == o)
+                          & (pl.col("condition") == c) & (pl.col("trial") == t)).sort("step")
+            out.append((f"{p}/{o}/{c}/{t}", g["x"].to_numpy(), g["xdot"].to_numpy(), c))
+        return out
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(n):
+        T = rng.uniform(0.6, 1.6)
+        d = rng.uniform(0.1, 0.35)
+        tt = np.arange(0.0, T, 1 / 120) / T
+        s = 10 * tt**3 - 15 * tt**4 + 6 * tt**5
+        sd = (30 * tt**2 - 60 * tt**3 + 30 * tt**4) / T
+        out.append((f"synthetic/{i}", d * (1 - s), -d * sd, "full" if i % 2 else "empty"))
+    return out
+
+
+def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: int = 6, seed: int = 0,
+        eps: float = 4.0, dt: float = 1 / 120) -> dict[str, Any]:
+    """Time ``n_trials`` trials end to end; returns medians, shares and ratios (see module doc)."""
+    import mujoco
+
+    from carefulness.belief import PaperClassifier
+    from carefulness.robot.demo import simulate_pick_place
+    from carefulness.robot.scene import build_scene
+
+    if models is None:
+        from carefulness.bench.classifier import _ReachGMR
+
+        models = [_ReachGMR(0.9), _ReachGMR(0.55)]
+    clf = PaperClassifier(models, eps=eps, dt=dt)
+    scene = build_scene()
+    m = scene.model
+    d = mujoco.MjData(m)
+    scene.reset(d)
+    t0 = time.perf_counter()
+    for _ in range(2000):
+        mujoco.mj_step(m, d)
+    bare_step_s = (time.perf_counter() - t0) / 2000
+    rows = []
+    for key, x, xd, cond in _trials(trials, n_trials, seed):
+        clf.reset()
+        t0 = time.perf_counter()
+        for a, b in zip(x.tolist(), xd.tolist()):
+            clf.step(a, b)
+        t_clf = time.perf_counter() - t0
+        mode = "careful" if clf.beliefs[1] >= clf.beliefs[0] else "not_careful"
+        t0 = time.perf_counter()
+        res = simulate_pick_place(mode, cond, with_track=False)
+        t_total = time.perf_counter() - t0
+        ctrl = getattr(res, "controller_time_s", float("nan"))
+        phys = getattr(res, "physics_time_s", float("nan"))
+        n_phys = int(round(res.completion_time_s / 0.001))
+        rows.append({
+            "trial": key, "mode": mode, "fill": cond, "capture_steps": int(x.size), "physics_steps": n_phys,
+            "classifier_s": t_clf, "controller_s": ctrl, "physics_s": phys,
+            "robot_total_s": t_total, "other_s": t_total - ctrl - phys,
+            "baseline_bare_mj_step_s": bare_step_s * n_phys,
+        })
+    med = {k: float(np.median([r[k] for r in rows])) for k in
+           ("classifier_s", "controller_s", "physics_s", "robot_total_s", "other_s", "baseline_bare_mj_step_s")}
+    total = med["classifier_s"] + med["robot_total_s"]
+    return {
+        "what": "per-trial cost of replay: classifier (streaming, capture rate), controller (Pinocchio + QP, 1 kHz), "
+                "physics (mj_step, 1 kHz); medians over trials",
+        "n_trials": len(rows),
+        "median_per_trial_s": med,
+        "share_of_trial": {k: med[k] / total for k in ("classifier_s", "controller_s", "physics_s", "other_s")},
+        "ratio_to_bare_mj_step": {k: med[k] / med["baseline_bare_mj_step_s"]
+                                  for k in ("controller_s", "physics_s", "robot_total_s")},
+        "baseline": {"bare_mj_step_us": bare_step_s * 1e6},
+        "rows": rows,
+        "machine": {"python": platform.python_version()},
+    }
