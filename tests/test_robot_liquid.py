@@ -63,3 +63,35 @@ def test_record_demo_writes_a_recording(tmp_path):
     res = record_demo(out, record_every=100)
     assert out.stat().st_size > 10_000
     assert res["careful"].placed and res["not_careful"].placed
+
+
+def test_static_spill_tilt_is_near_water_at_90_percent():
+    # Water at 90 % fill in this cup spills at atan(9.4 mm / 35 mm) ~ 15 deg held still.
+    from carefulness.robot.liquid import static_spill_tilt
+
+    tilt = static_spill_tilt(LiquidParams(), step_deg=1.0, hold_s=0.2, max_deg=30.0)
+    assert 8.0 <= tilt <= 20.0, tilt
+
+
+@pytest.mark.parametrize("dx", [-0.05, 0.0, 0.05])
+@pytest.mark.parametrize("dy", [-0.05, 0.0, 0.05])
+def test_careful_full_cup_spills_nothing_across_the_pick_region(dx, dy):
+    from carefulness.robot.scene import DEFAULT_CUP_POS
+
+    cup = (DEFAULT_CUP_POS[0] + dx, DEFAULT_CUP_POS[1] + dy, DEFAULT_CUP_POS[2])
+    r = simulate_pick_place("careful", "full", cup, with_track=False)
+    assert r.placed and r.n_spilled == 0, r.summary()
+
+
+def test_a_run_does_not_depend_on_earlier_runs():
+    from carefulness.robot.demo import clear_cache
+
+    clear_cache()
+    a = simulate_pick_place("careful", "full", (0.78, -0.12, 0.4), with_track=False)
+    simulate_pick_place("not_careful", "full", with_track=False)
+    simulate_pick_place("careful", "empty", (0.82, -0.18, 0.4), with_track=False)
+    b = simulate_pick_place("careful", "full", (0.78, -0.12, 0.4), with_track=False)
+    assert a.cup_final_pos.tolist() == b.cup_final_pos.tolist()
+    assert (a.peak_cup_tilt_deg, a.n_spilled, a.peak_cup_acc_m_s2) == (b.peak_cup_tilt_deg, b.n_spilled, b.peak_cup_acc_m_s2)
+    assert a.controller_time_s > 0 and a.physics_time_s > 0
+    assert a.controller_time_s + a.physics_time_s <= a.wall_time_s

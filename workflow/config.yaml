@@ -96,12 +96,13 @@ robot:
   classifier: paper
   # The person's final point maps into the robot's pick region on the table:
   # mocap_origin[task] (capture frame, m) lands on pick_center (robot frame,
-  # m); offsets carry over one to one, clipped to +-pick_half_extent.
+  # m); offsets carry over one to one, clipped to +-pick_half_extent (the
+  # region where the grasp is tested reliable: a 3x3 grid over +-5 cm).
   mocap_origin:
     handover: [0.24, -0.25]
     pick-place: [0.45, 0.0]
   pick_center: [0.8, -0.15]
-  pick_half_extent: [0.1, 0.1]
+  pick_half_extent: [0.05, 0.05]
   # Place location on the shelf (robot frame, m).
   place: [0.8, 0.3]
   # Recording period of the robot's track, in 1 ms physics steps.

@@ -78,7 +78,7 @@ class ModeParams:
     kp_posture: float = 10.0
     kd_posture: float | None = None
     w_tau: float = 1e-7
-    duration_scale: float = 1.6
+    duration_scale: float = 1.4
     w_rot_free: float = 0.0
     kd_rot_free: float = 0.0
 

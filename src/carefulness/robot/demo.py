@@ -23,9 +23,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from carefulness.robot.controller import CAREFUL, NOT_CAREFUL, ModeParams, QPController, tilt_deg
+from carefulness.robot.controller import CAREFUL, NOT_CAREFUL, ModeParams, QPController, TaskTarget, tilt_deg
 from carefulness.robot.dynamics import ArmDynamics
 from carefulness.robot.liquid import LiquidParams, liquid_body_ids, spilled_mask
+from carefulness.robot.model import RobotModelError
 from carefulness.robot.scene import (
     CUP,
     CUP_BODY,
@@ -34,11 +35,14 @@ from carefulness.robot.scene import (
     GRASP_ROT,
     GRIPPER_PREFIX,
     TOOL_UP,
+    Scene,
     build_scene,
 )
 from carefulness.robot.task import TaskParams, pick_and_place
 
-__all__ = ["MODES", "PickPlaceResult", "PickPlaceTrack", "mode_params", "record_demo", "simulate_pick_place"]
+__all__ = [
+    "MODES", "PickPlaceResult", "PickPlaceTrack", "clear_cache", "mode_params", "record_demo", "simulate_pick_place",
+]
 
 #: Handling modes by name (the classifier's labels).
 MODES: dict[str, ModeParams] = {"careful": CAREFUL, "not_careful": NOT_CAREFUL}
@@ -124,7 +128,10 @@ class PickPlaceResult:
     ``control_p99_us``: whole control step (Pinocchio + QP);
     ``n_fallbacks``; ``torque_violations``: steps with a commanded
     ``|tau| > tau_max`` (0 by construction); ``wall_time_s``: wall-clock time
-    of the run; ``track``: the sampled run.
+    of the run's stepping loop; ``controller_time_s``: the sum of the control
+    steps' wall time (Pinocchio + QP) and ``physics_time_s``: the sum of the
+    ``mj_step`` wall time (the rest of ``wall_time_s`` is the loop's own
+    bookkeeping and recording); ``track``: the sampled run.
     """
 
     mode: str
@@ -149,6 +156,8 @@ class PickPlaceResult:
     wall_time_s: float
     cup_final_pos: np.ndarray = field(default_factory=lambda: np.zeros(3))
     track: PickPlaceTrack | None = None
+    controller_time_s: float = 0.0
+    physics_time_s: float = 0.0
 
     @property
     def placed(self) -> bool:
@@ -188,6 +197,87 @@ def _body_shapes(model: mujoco.MjModel, body: int) -> list[tuple]:
     return out
 
 
+@dataclass(eq=False)
+class _Cell:
+    """A compiled workcell for one liquid configuration, reused across runs (see :func:`_cell`)."""
+
+    scene: Scene
+    dyn: ArmDynamics
+    key_id: int
+    cup_id: int
+    cup_qadr: int
+    cup_vadr: int
+    liq_ids: np.ndarray
+    liq_offset: np.ndarray  # (n, 3) liquid body positions relative to the cup's base centre [m]
+    place_site: int
+    rec_bodies: list[int]
+    shapes: list[list[tuple]]
+
+
+_CELLS: dict[LiquidParams | None, _Cell] = {}
+
+
+def clear_cache() -> None:
+    """Forget the compiled workcells (the next run builds them again; results do not change)."""
+    _CELLS.clear()
+
+
+def _cell(lp: LiquidParams | None) -> _Cell:
+    """The workcell with liquid ``lp`` (None: an empty cup), compiled once per configuration.
+
+    It is always built with the cup at :data:`DEFAULT_CUP_POS` (the liquid
+    settled there) and the place mark at :data:`DEFAULT_PLACE_POS`; a run moves
+    the cup, the liquid and the mark to its own positions (:func:`_place`), so
+    a run's numbers never depend on the runs before it.
+    """
+    cell = _CELLS.get(lp)
+    if cell is not None:
+        return cell
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        scene = build_scene(DEFAULT_CUP_POS, DEFAULT_PLACE_POS, liquid=lp)
+    m = scene.model
+    d = mujoco.MjData(m)
+    scene.reset(d)
+    dyn = ArmDynamics.from_scene(scene, d)
+    cup_id = m.body(CUP_BODY).id
+    jnt = m.body_jntadr[cup_id]
+    liq_ids = liquid_body_ids(m)
+    rec_bodies = [b for b in range(1, m.nbody) if m.body(b).name.startswith(("link", GRIPPER_PREFIX))]
+    cell = _Cell(
+        scene=scene, dyn=dyn, key_id=int(m.key("ready").id), cup_id=int(cup_id),
+        cup_qadr=int(m.jnt_qposadr[jnt]), cup_vadr=int(m.jnt_dofadr[jnt]), liq_ids=liq_ids,
+        liq_offset=m.body_pos[liq_ids] - np.asarray(DEFAULT_CUP_POS, float),
+        place_site=int(m.site("place_target").id), rec_bodies=rec_bodies,
+        shapes=[_body_shapes(m, b) for b in rec_bodies],
+    )
+    _CELLS[lp] = cell
+    return cell
+
+
+def _place(cell: _Cell, cup_pos: np.ndarray, place_pos: np.ndarray) -> mujoco.MjData:
+    """Fresh data at the "ready" keyframe with the cup (and its settled liquid) at ``cup_pos``
+    and the place mark at ``place_pos``: every position-dependent model field is set here."""
+    m = cell.scene.model
+    m.body_pos[cell.cup_id] = cup_pos
+    if cell.liq_ids.size:
+        m.body_pos[cell.liq_ids] = cup_pos + cell.liq_offset  # slide joints: qpos is the offset from here
+    m.site_pos[cell.place_site] = place_pos
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, cell.key_id)
+    d.qpos[cell.cup_qadr : cell.cup_qadr + 3] = cup_pos
+    mujoco.mj_forward(m, d)
+    return d
+
+
+def _index(adr: np.ndarray) -> slice | np.ndarray:
+    """A slice for contiguous addresses (cheaper than fancy indexing in the loop)."""
+    adr = np.asarray(adr)
+    if adr.size and np.array_equal(adr, np.arange(adr[0], adr[0] + adr.size)):
+        return slice(int(adr[0]), int(adr[0]) + adr.size)
+    return adr
+
+
 def simulate_pick_place(
     mode: str | ModeParams = "careful",
     fill: str | float = "full",
@@ -209,63 +299,79 @@ def simulate_pick_place(
     ``task_params``: timing and geometry of the task; ``record_every``: track
     sampling period in physics steps (1 ms each). Physics at 1 kHz, one QP per
     physics step.
+
+    The compiled workcell is kept per liquid configuration (:func:`clear_cache`
+    forgets it): a run moves the cup and its liquid to ``cup_pos`` and starts
+    from fresh simulation data, so its numbers do not depend on earlier runs.
     """
     params = mode_params(mode)
     ff = _fill_fraction(fill)
+    if record_every < 1:
+        raise ValueError(f"record_every must be a positive number of steps, got {record_every}")
     lp = liquid_params or LiquidParams()
     lp = LiquidParams(**{**lp.__dict__, "fill_fraction": ff})
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        scene = build_scene(cup_pos, place_pos, liquid=lp if lp.count() > 0 else None)
+    cup_xyz = np.array(cup_pos, float).reshape(-1)
+    place_xyz = np.array(place_pos, float).reshape(-1)
+    if cup_xyz.shape != (3,) or place_xyz.shape != (3,) or not np.all(np.isfinite([*cup_xyz, *place_xyz])):
+        raise RobotModelError("cup_pos and place_pos must be finite 3-vectors [m]")
+    cell = _cell(lp if lp.count() > 0 else None)
+    scene, dyn = cell.scene, cell.dyn
     m = scene.model
-    d = mujoco.MjData(m)
-    scene.reset(d)
-    dyn = ArmDynamics.from_scene(scene, d)
-    qa, va, act, gact = scene.arm_qpos_adr, scene.arm_dof_adr, scene.arm_actuators, scene.gripper_actuator
+    d = _place(cell, cup_xyz, place_xyz)
+    dyn.reset_data()
+    qa, va = _index(scene.arm_qpos_adr), _index(scene.arm_dof_adr)
+    act, gact = _index(scene.arm_actuators), scene.gripper_actuator
     ctrl = QPController(dyn, params, q_posture=d.qpos[qa].copy())
     site = d.site(scene.tool_site)
     start = site.xpos.copy()
-    traj = pick_and_place(start, np.asarray(cup_pos, float), np.asarray(place_pos, float), GRASP_ROT, params,
-                          task_params)
+    traj = pick_and_place(start, cup_xyz, place_xyz, GRASP_ROT, params, task_params)
     seg_t0 = np.cumsum([0.0] + [s.duration for s in traj.segments])
     names = [s.name for s in traj.segments]
     t_lift = float(seg_t0[names.index("lift")])
     t_release = float(seg_t0[names.index("open")])
-    liq_ids = liquid_body_ids(m)
-    cup_id = m.body(CUP_BODY).id
-    cup_qvel = m.jnt_dofadr[m.body_jntadr[cup_id]]
-    # Recorded bodies: the arm links and the gripper's bodies.
-    rec_bodies = [b for b in range(1, m.nbody) if m.body(b).name.startswith(("link", GRIPPER_PREFIX))]
+    liq_ids = cell.liq_ids
+    cup_id = cell.cup_id
+    cup_qvel = cell.cup_vadr
+    rec_bodies = cell.rec_bodies
     tau_max = dyn.tau_max
     dt = m.opt.timestep
     n = int(round((traj.duration + SETTLE_AFTER_S) / dt))
+    # The references of every step, computed at once (the target holds still after the task).
+    P, V, A, seg_idx = traj.sample(np.arange(n) * dt)
+    grip_cmd = np.array([s.gripper for s in traj.segments])[seg_idx]
+    o_req = [s.orientation_required for s in traj.segments]
+    rot = traj.rot
+    zero3 = np.zeros(3)
     qp_us = np.zeros(n)
     ctrl_us = np.zeros(n)
-    violations = 0
+    phys_us = np.zeros(n)
+    taus = np.zeros((n, 7))
     peak_tilt = peak_grip_tilt = peak_acc = 0.0
     v_prev = d.qvel[cup_qvel : cup_qvel + 3].copy()
     samples: dict[str, list] = {k: [] for k in ("t", "bp", "bq", "cp", "cq", "liq", "tau", "tilt", "qp", "seg")}
-    target = None
-    grip = 0.0
-    seg = names[0]
-    wall0 = time.perf_counter()
+    qpos, qvel, dctrl = d.qpos, d.qvel, d.ctrl
+    perf = time.perf_counter
+    step = ctrl.step
+    mj_step = mujoco.mj_step
+    wall0 = perf()
     for k in range(n):
-        t = k * dt
-        if t <= traj.duration or target is None:
-            target, grip, seg = traj(t)
-        q = d.qpos[qa]
-        qd = d.qvel[va]
-        t0 = time.perf_counter()
-        out = ctrl.step(q, qd, target)
-        ctrl_us[k] = (time.perf_counter() - t0) * 1e6
-        qp_us[k] = out.solve_time_us
+        i = seg_idx[k]
+        target = TaskTarget(pos=P[k], vel=V[k], acc=A[k], rot=rot, ang_vel=zero3, ang_acc=zero3,
+                            orientation_required=o_req[i])
+        t0 = perf()
+        out = step(qpos[qa], qvel[va], target)
+        t1 = perf()
         tau = out.tau
-        if np.any(np.abs(tau) > tau_max):
-            violations += 1
-        d.ctrl[act] = tau
-        d.ctrl[gact] = grip
-        mujoco.mj_step(m, d)
+        dctrl[act] = tau
+        dctrl[gact] = grip_cmd[k]
+        mj_step(m, d)
+        t2 = perf()
+        ctrl_us[k] = t1 - t0
+        phys_us[k] = t2 - t1
+        qp_us[k] = out.solve_time_us
+        taus[k] = tau
         if k % record_every == 0:
+            t = k * dt
             carried = t_lift <= t <= t_release
             R = d.xmat[cup_id].reshape(3, 3)
             cup_tilt = float(np.degrees(np.arccos(np.clip(R[2, 2], -1.0, 1.0))))
@@ -288,10 +394,13 @@ def simulate_pick_place(
                 samples["tau"].append(tau.copy())
                 samples["tilt"].append(grip_tilt)
                 samples["qp"].append(out.solve_time_us)
-                samples["seg"].append(seg)
-    wall = time.perf_counter() - wall0
+                samples["seg"].append(names[i])
+    wall = perf() - wall0
+    ctrl_us *= 1e6
+    phys_us *= 1e6
+    violations = int(np.count_nonzero(np.any(np.abs(taus) > tau_max, axis=1)))
     R = d.xmat[cup_id].reshape(3, 3)
-    cup_xyz = d.xpos[cup_id].copy()
+    cup_final = d.xpos[cup_id].copy()
     spilled = spilled_mask(m, d, lp, ids=liq_ids)
     track = None
     if with_track:
@@ -300,7 +409,7 @@ def simulate_pick_place(
             body_names=[m.body(b).name for b in rec_bodies],
             body_pos=np.array(samples["bp"]),
             body_quat=_quat_xyzw(np.array(samples["bq"])),
-            shapes=[_body_shapes(m, b) for b in rec_bodies],
+            shapes=[list(s) for s in cell.shapes],
             cup_pos=np.array(samples["cp"]),
             cup_quat=_quat_xyzw(np.array(samples["cq"])),
             liquid=np.array(samples["liq"]) if liq_ids.size else None,
@@ -314,7 +423,7 @@ def simulate_pick_place(
         fill_fraction=ff,
         completion_time_s=traj.duration,
         release_time_s=t_release,
-        cup_error_m=float(np.linalg.norm(cup_xyz - np.asarray(place_pos, float))),
+        cup_error_m=float(np.linalg.norm(cup_final - place_xyz)),
         cup_final_tilt_deg=float(np.degrees(np.arccos(np.clip(R[2, 2], -1.0, 1.0)))),
         peak_cup_tilt_deg=peak_tilt,
         peak_gripper_tilt_deg=peak_grip_tilt,
@@ -330,8 +439,10 @@ def simulate_pick_place(
         torque_violations=violations,
         n_steps=n,
         wall_time_s=wall,
-        cup_final_pos=cup_xyz,
+        cup_final_pos=cup_final,
         track=track,
+        controller_time_s=float(ctrl_us.sum() * 1e-6),
+        physics_time_s=float(phys_us.sum() * 1e-6),
     )
 
 

@@ -191,6 +191,11 @@ class ArmDynamics:
         self.extra_payload = payload or RigidPayload.zero()
         self._apply_payload()
 
+    def reset_data(self) -> None:
+        """Fresh Pinocchio data and no extra payload (a reused model then behaves as a new one)."""
+        self.set_extra_payload(None)
+        self.data = self.model.createData()
+
     # -- terms -----------------------------------------------------------------------------------
     def _alloc(self) -> None:
         """Preallocated outputs of :meth:`compute` (reused every call)."""

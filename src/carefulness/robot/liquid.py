@@ -8,17 +8,24 @@ did. Choices, all in :class:`LiquidParams`:
 - *Frictionless* (``condim`` 1) spheres, so the pile flows like a liquid
   instead of standing like gravel, with stiff-ish contacts (``solref``
   time constant a few steps) so it settles within a few tenths of a second.
-- Only the **surface of the liquid** is modelled: a film of about twenty
-  spheres (a monolayer with a small heap) rests on an invisible, sphere-only
-  disc (the *false bottom*) just below the fill level; the water below it is
-  a non-colliding mass in the cup (true mass and centre of mass). Spilling
-  starts at the surface, so the film is what can leave the cup; a full column
-  of spheres would cost several times more physics and jam (spheres a fifth
-  of the cup's diameter do not flow like water). Limits of the proxy: the
-  tilt at which it spills (measured: about 30 to 45 degrees held still) is
-  larger than water's (about 15 degrees at 90 % fill), and it cannot say how
-  much water a spill would lose; it tells a gentle transport (no sphere out)
-  from a rough one.
+- Only the **surface of the liquid** is modelled: a film of twenty spheres
+  of 7 mm radius (a closely packed monolayer, about 19 fit, with one or two
+  on top) rests on an invisible, sphere-only disc (the *false bottom*); the
+  water below it is a non-colliding mass in the cup (true mass and centre
+  of mass). ``film`` (0.04 of the inner height) puts the false bottom so the
+  monolayer's centres lie about 7 mm below the rim at 90 % fill (the water
+  surface would be 9.4 mm below it): the depth was calibrated so that the
+  proxy's static spill tilt matches water's. Measured with
+  :func:`static_spill_tilt` (1 degree steps, 0.25 s held each): the default
+  full cup loses its first sphere at **13 degrees**; water at 90 % fill
+  spills at atan(9.4 / 35) = 15 degrees. The spill comes from the one or
+  two spheres on top of the monolayer rolling over the low rim; the packed
+  monolayer itself is jammed and barely leaves even at large tilts, so the
+  proxy says *whether* the surface spills, not how much water would be
+  lost (not-careful transport typically loses one sphere of twenty). The
+  tilt depends sharply on the count: 18 spheres (no sphere on top) do not
+  spill by 60 degrees, 22 have one above the rim from the start. With the
+  earlier deeper film (0.07) the first sphere left at about 52 degrees.
 - Contacts: the spheres touch each other, the cup (walls, base, false bottom),
   the table, the shelf and the floor (collision bit 2), never the robot or the
   gripper (bit 1), so they cannot jam the grasp.
@@ -77,7 +84,7 @@ class LiquidParams:
     n_spheres: int = 20
     radius: float = 0.007
     density: float = WATER_DENSITY
-    film: float = 0.07
+    film: float = 0.04
     solref: tuple[float, float] = (0.004, 1.0)
     solimp: tuple[float, float, float, float, float] = (0.9, 0.95, 0.001, 0.5, 2.0)
     gap: float = 0.0015
@@ -287,3 +294,69 @@ def spilled_fraction(
     """Share of the liquid spheres outside the cup (0.0 when the cup holds no spheres)."""
     mask = spilled_mask(model, data, params, cup, ids=ids)
     return float(mask.mean()) if mask.size else 0.0
+
+
+def static_spill_tilt(
+    params: LiquidParams | None = None,
+    *,
+    step_deg: float = 1.0,
+    hold_s: float = 0.25,
+    max_deg: float = 60.0,
+    cup: CupGeometry = CUP,
+) -> float:
+    """Measured tilt [deg] at which the proxy first loses a sphere when the cup is tilted slowly.
+
+    The cup (with the liquid settled in it, no robot) is lifted clear of the
+    table and tilted kinematically about a horizontal axis through its base
+    centre, ``step_deg`` at a time (each increment over 20 ms), holding
+    ``hold_s`` at every angle. Returns the first angle at which a sphere is
+    spilled (:func:`spilled_mask`), ``inf`` if none by ``max_deg``.
+    """
+    import warnings
+
+    from carefulness.robot.scene import build_scene
+
+    p = params or LiquidParams()
+    if p.count(cup) == 0:
+        return math.inf
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        scene = build_scene(with_gripper=False, liquid=p, cup=cup)
+    m = scene.model
+    d = mujoco.MjData(m)
+    scene.reset(d)
+    cid = m.body(CUP_BODY).id
+    jnt = m.body_jntadr[cid]
+    qa, va = m.jnt_qposadr[jnt], m.jnt_dofadr[jnt]
+    ids = liquid_body_ids(m)
+    sphere_v = {m.jnt_dofadr[j] for j in range(m.njnt) if m.jnt_bodyid[j] in set(ids.tolist())}
+    other_v = np.array([v for v in range(m.nv) if v not in sphere_v and not va <= v < va + 6], int)
+    arm_q = d.qpos.copy()
+    lift = np.array([0.0, 0.0, 0.05])
+    # Raise the cup and its liquid together (the sphere slide joints carry world offsets).
+    for j in range(m.njnt):
+        if m.jnt_bodyid[j] in set(ids.tolist()) and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE:
+            d.qpos[m.jnt_qposadr[j]] += float(m.jnt_axis[j] @ lift)
+    d.qpos[qa : qa + 3] += lift
+    pivot = d.qpos[qa : qa + 3].copy()
+    dt = m.opt.timestep
+    ramp = max(1, int(round(0.02 / dt)))
+    hold = max(1, int(round(hold_s / dt)))
+    quat = np.zeros(4)
+    angle = 0.0
+    while angle < max_deg + 1e-9:
+        for k in range(ramp + hold):
+            a = angle + step_deg * min(1.0, (k + 1) / ramp)
+            rate = math.radians(step_deg) / (ramp * dt) if k < ramp else 0.0
+            mujoco.mju_axisAngle2Quat(quat, np.array([0.0, 1.0, 0.0]), math.radians(a))
+            d.qpos[qa : qa + 3] = pivot
+            d.qpos[qa + 3 : qa + 7] = quat
+            d.qvel[va : va + 6] = 0.0
+            d.qvel[va + 3 + 1] = rate  # free joint: angular velocity in the body frame, about local y
+            d.qpos[other_v] = arm_q[other_v]  # the arm's dofs come first; hold them still
+            d.qvel[other_v] = 0.0
+            mujoco.mj_step(m, d)
+            if spilled_mask(m, d, p, cup, ids=ids).any():
+                return a
+        angle += step_deg
+    return math.inf

@@ -61,7 +61,7 @@ class CupGeometry:
     wall: float = 0.004
     height: float = 0.10
     base_thickness: float = 0.006
-    n_walls: int = 24
+    n_walls: int = 12
     mass: float = 0.15
 
     @property

@@ -42,17 +42,25 @@ class TaskParams:
     ``lift`` [m] the lifting height; ``place_clearance`` [m] the height above the
     place at which the gripper opens; ``reorient_time`` [s] the pause above the
     place (tool held still, grasp orientation required) that brings the cup
-    upright again before it is lowered.
+    upright again before it is lowered; ``fine_speed`` [m/s] the slower mean
+    speed of the move in around the cup (a fast move in lets the closing
+    fingers push the cup forward).
+
+    The defaults give a human-speed pick and place (the cup 0.45 m from the
+    table to the shelf): about 3.3 s not careful, 4.6 s careful
+    (``duration_scale`` 1.5); the Robotiq 2F-85 closes the few millimetres
+    onto the cup well within ``grip_time``.
     """
 
-    mean_speed: float = 0.25
-    min_duration: float = 0.5
-    grip_time: float = 0.6
+    mean_speed: float = 0.5
+    min_duration: float = 0.3
+    grip_time: float = 0.25
     grasp_height: float = 0.055
     approach_offset: float = 0.14
     lift: float = 0.10
     place_clearance: float = 0.004
-    reorient_time: float = 0.4
+    reorient_time: float = 0.2
+    fine_speed: float = 0.25
 
     def duration(self, distance: float, mode: ModeParams) -> float:
         """Duration [s] of a segment of ``distance`` [m] in ``mode``."""
@@ -92,6 +100,27 @@ class Trajectory:
         """Index of the segment active at time ``t`` [s] (the last one after the end)."""
         i = int(np.searchsorted(self._t0, t, side="right")) - 1
         return min(max(i, 0), len(self.segments) - 1)
+
+    def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The references at many times at once (vectorised :meth:`__call__`, same numbers up to
+        rounding): ``pos``, ``vel``, ``acc`` (n, 3) [m, m/s, m/s^2] and the segment index (n,)."""
+        times = np.asarray(times, float)
+        idx = np.clip(np.searchsorted(self._t0, times, side="right") - 1, 0, len(self.segments) - 1)
+        pos, vel, acc = np.empty((times.size, 3)), np.empty((times.size, 3)), np.empty((times.size, 3))
+        for i, s in enumerate(self.segments):
+            sel = idx == i
+            if not sel.any():
+                continue
+            p0, p1 = np.asarray(s.start, float), np.asarray(s.end, float)
+            if s.duration <= 0:
+                pos[sel], vel[sel], acc[sel] = p1, 0.0, 0.0
+                continue
+            u = np.clip((times[sel] - self._t0[i]) / s.duration, 0.0, 1.0)[:, None]
+            d = p1 - p0
+            pos[sel] = p0 + (10 * u**3 - 15 * u**4 + 6 * u**5) * d
+            vel[sel] = (30 * u**2 - 60 * u**3 + 30 * u**4) / s.duration * d
+            acc[sel] = (60 * u - 180 * u**2 + 120 * u**3) / s.duration**2 * d
+        return pos, vel, acc, idx
 
     def __call__(self, t: float) -> tuple[TaskTarget, float, str]:
         """The tool target, gripper command and segment name at time ``t`` [s]."""
@@ -150,6 +179,8 @@ def pick_and_place(
             T = p.grip_time
         elif name == "reorient":
             T = p.reorient_time
+        elif name == "move_in":
+            T = max(p.min_duration, float(np.linalg.norm(there - here)) / p.fine_speed) * mode.duration_scale
         else:
             T = p.duration(float(np.linalg.norm(there - here)), mode)
         # Only the transport is left to the mode; grasping, lifting, lowering and releasing need
