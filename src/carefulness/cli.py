@@ -306,19 +306,6 @@ def replay(
     typer.echo(f"{steps}: {n} trials replayed")
 
 
-@app.command()
-def record(
-    replay_dir: Path = typer.Argument(..., help="A participant's replay folder (results/replay/<participant>)."),
-    predictions: Path = typer.Option(..., help="The participant's predictions."),
-    out_dir: Path = typer.Option(..., help="Folder for <object>/<condition>/<trial>.rrd."),
-) -> None:
-    """One Rerun recording per trial (no viewer is started)."""
-    from carefulness.stages import record_participant
-
-    n = record_participant(replay_dir, predictions, out_dir)
-    typer.echo(f"{out_dir}: {n} recordings")
-
-
 @robot_app.command("replay")
 def robot_replay(
     replay_dir: Path = typer.Argument(..., help="A participant's replay folder (results/replay/<participant>)."),

@@ -582,32 +582,6 @@ def _decisions(pred: Any, obj: str, condition: str, trial: str) -> tuple[Any, di
     return mine, decisions
 
 
-def record_participant(replay_dir: Path, predictions: Path, out_dir: Path) -> int:
-    """One Rerun recording per trial of one participant, from its replay tables."""
-    import polars as pl
-
-    from carefulness.record import record_trial
-
-    pred = pl.read_parquet(predictions)
-    replay_dir, out_dir = Path(replay_dir), Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    n = 0
-    for f in sorted(replay_dir.glob("*/*/*.parquet")):
-        o, c, t = f.parent.parent.name, f.parent.name, f.stem
-        p = replay_dir.name
-        steps = pl.read_parquet(f)
-        mine, decisions = _decisions(pred, o, c, t)
-        record_trial(
-            out_dir / o / c / f"{t}.rrd",
-            trial_key=f"{p}/{o}/{c}/{t}",
-            steps=steps,
-            decisions=decisions,
-            synthetic=bool(steps["synthetic"][0]),
-        )
-        n += 1
-    return n
-
-
 def classifier_sweep(models_dir: Path, train: Path, cfg: dict[str, Any], out: Path) -> Any:
     """How the paper's ``eps`` and the LLR threshold behave, on the training split only.
 
