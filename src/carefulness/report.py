@@ -416,6 +416,13 @@ PAPER = {
 }
 
 
+def _p(p: float) -> str:
+    """A p-value for a table: 2 significant digits, or an upper bound below 1e-4."""
+    if not np.isfinite(p):
+        return "n/a"
+    return "< 1e-4" if p < 1e-4 else f"{p:.2g}"
+
+
 def summary_markdown(
     *,
     synthetic: bool,
@@ -445,7 +452,7 @@ def summary_markdown(
           "| measure | not careful: mean ± s.d. (n) | careful: mean ± s.d. (n) | Welch p |", "|---|---|---|---|"]
     for r in fig2.filter(pl.col("object") == "all").iter_rows(named=True):
         L.append(f"| {r['measure']} | {r['mean_not_careful']:.3f} ± {r['std_not_careful']:.3f} ({r['n_not_careful']}) | "
-                 f"{r['mean_careful']:.3f} ± {r['std_careful']:.3f} ({r['n_careful']}) | {r['welch_p']:.2g} |")
+                 f"{r['mean_careful']:.3f} ± {r['std_careful']:.3f} ({r['n_careful']}) | {_p(r['welch_p'])} |")
     L += ["", "## Models (Fig. 4)", ""]
     for label, m in models.items():
         L.append(f"- {label}: SEDS, K = {m['n_components']}, objective {m['objective']}, "

@@ -777,7 +777,7 @@ def summary(results: Path, logs: str, out: Path) -> None:
 
     results = Path(results)
     rep = results / "report"
-    pred = pl.read_csv(rep / "predictions.csv")
+    pred = pl.read_csv(rep / "predictions.csv", schema_overrides=prediction_schema())
     synthetic = bool(pred["synthetic"].any()) if pred.height else False
     models = {}
     for label in ("not_careful", "careful"):
@@ -794,7 +794,7 @@ def summary(results: Path, logs: str, out: Path) -> None:
         .agg(pl.col("decision_step").median().alias("median_step"), pl.col("decision_time_s").median().alias("median_time_s"))
         .sort("classifier")
     )
-    rejected = pl.read_csv(results / "ingest" / "rejected.tsv", separator="\t")
+    rejected = pl.read_csv(results / "ingest" / "rejected.tsv", separator="\t", infer_schema=False)
     text = report.summary_markdown(
         synthetic=synthetic,
         data_source=f"{'the synthetic demo cohort in ' if synthetic else ''}{logs}/",
