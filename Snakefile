@@ -19,6 +19,14 @@ include: "workflow/rules/replay.smk"
 include: "workflow/rules/report.smk"
 
 
+localrules:
+    all,
+    trials,
+    train_set,
+    rulegraph,
+    summary,
+
+
 rule all:
     input:
         trials=f"{RESULTS}/trials.parquet",
