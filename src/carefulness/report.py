@@ -68,6 +68,8 @@ def confusion_rows(pred: Any) -> list[dict[str, Any]]:
 
 def confusion_markdown(pred: Any, synthetic: bool, paper: dict[str, Any] | None = None) -> str:
     """Markdown: one row-normalised confusion matrix (with counts) per classifier and split."""
+    import polars as pl
+
     out = ["# Fig. 6: confusion matrices", ""]
     if synthetic:
         out += ["**Data: the SYNTHETIC demo cohort, not real captures.**", ""]
@@ -75,10 +77,13 @@ def confusion_markdown(pred: Any, synthetic: bool, paper: dict[str, Any] | None 
     for clf, cname in CLASSIFIER_NAMES.items():
         for split, sname in SPLIT_NAMES.items():
             counts, rates = confusion(pred, clf, split)
-            if counts.sum() == 0:
+            n = pred.filter(
+                (pl.col("classifier") == clf) & (pl.col("split") == split) & pl.col("true_label").is_in(list(LABELS))
+            ).height
+            if n == 0:
                 continue
-            acc = np.trace(counts) / max(1, counts.sum())
-            out.append(f"## {cname}: {sname} ({int(counts.sum())} trials, accuracy {acc:.2f})")
+            acc = np.trace(counts) / n  # a tie counts as wrong
+            out.append(f"## {cname}: {sname} ({n} trials, accuracy {acc:.2f})")
             out.append("")
             out.append("| true \\ predicted | not careful | careful |")
             out.append("|---|---|---|")
@@ -225,7 +230,11 @@ def anticipation_figure(curve: Any, stem: str | Path, synthetic: bool) -> None:
 
     plt = pyplot()
     splits = [s for s in SPLIT_NAMES if curve.height and (curve["split"] == s).any()]
-    fig, axes = plt.subplots(1, len(splits), figsize=(3.0 * len(splits), 2.8), sharey=True, squeeze=False)
+    fig, axes = plt.subplots(1, max(1, len(splits)), figsize=(3.0 * max(1, len(splits)), 2.8), sharey=True,
+                             squeeze=False)
+    if not splits:
+        axes[0, 0].text(0.5, 0.5, "no trials", ha="center", va="center")
+        axes[0, 0].axis("off")
     styles = {"paper": ("#2ca02c", "-"), "llr": ("#9467bd", "-"), "baseline": ("0.4", "--")}
     for ax, split in zip(axes[0], splits):
         d = curve.filter(pl.col("split") == split)
@@ -235,8 +244,9 @@ def anticipation_figure(curve: Any, stem: str | Path, synthetic: bool) -> None:
         ax.set_ylim(0, 1.02)
         ax.set_title(f"{SPLIT_NAMES[split]} ({int(d['n_trials'][0])} trials)", fontsize=9)
         ax.set_xlabel("time observed since onset [s]")
-    axes[0, 0].set_ylabel("accuracy")
-    axes[0, -1].legend(frameon=False, fontsize=7, loc="lower right")
+    if splits:
+        axes[0, 0].set_ylabel("accuracy")
+        axes[0, -1].legend(frameon=False, fontsize=7, loc="lower right")
     fig.suptitle("Anticipation: accuracy from the motion observed so far", fontsize=9)
     fig.tight_layout()
     mark_synthetic(fig, synthetic)
@@ -252,7 +262,8 @@ def group_table(pred: Any, by: str) -> Any:
         d.group_by([by, "split", "classifier"])
         .agg(
             pl.len().alias("n_trials"),
-            (pl.col("predicted_label") == pl.col("true_label")).mean().round(4).alias("accuracy"),
+            # eq_missing: a tie (no predicted label) counts as wrong, not as missing.
+            pl.col("predicted_label").eq_missing(pl.col("true_label")).mean().round(4).alias("accuracy"),
             pl.col("decision_time_s").median().round(4).alias("median_decision_time_s"),
         )
         .sort([by, "split", "classifier"])

@@ -49,7 +49,9 @@ class ManifestRow:
     output: str = ""
 
     def as_list(self) -> list[str]:
-        return [str(getattr(self, c)).replace("\t", " ").replace("\n", " ") for c in MANIFEST_COLUMNS]
+        return [
+            str(getattr(self, c)).replace("\t", " ").replace("\r", " ").replace("\n", " ") for c in MANIFEST_COLUMNS
+        ]
 
 
 def write_tsv(path: str | Path, rows: list[ManifestRow]) -> None:
@@ -114,7 +116,7 @@ def ingest_participant(
     if task is None or synthetic is None:
         row = participant_row(logs_root, participant)
         task = row["task"] if task is None else task
-        synthetic = (row.get("synthetic", "no") == "yes") if synthetic is None else synthetic
+        synthetic = bool(row.get("synthetic", False)) if synthetic is None else synthetic
     body = get(cfg, f"tasks.{task}.body")
     strict = bool(cfg.get("strict", False))
     rows: list[ManifestRow] = []
