@@ -309,3 +309,59 @@ def test_write_csv_fixed_precision(tmp_path: Path) -> None:
     out = tmp_path / "x.csv"
     report.write_csv(pl.DataFrame({"a": [1 / 3], "b": ["z"]}), out)
     assert out.read_text() == "a,b\n0.333333,z\n"
+
+
+def test_outcome_table_matches_per_trial_records():
+    """The outcome table is exactly the per-trial robot records, grouped."""
+    import numpy as np
+    import polars as pl
+
+    from carefulness import report
+
+    rng = np.random.default_rng(3)
+    n = 40
+    recs = pl.DataFrame(
+        {
+            "condition": rng.choice(["empty", "full"], n).tolist(),
+            "mode": rng.choice(["careful", "not_careful"], n).tolist(),
+            "spilled_fraction": rng.uniform(0, 0.3, n).round(3),
+            "n_spilled": rng.integers(0, 4, n),
+            "completion_time_s": rng.uniform(3, 5, n),
+            "peak_cup_tilt_deg": rng.uniform(1, 40, n),
+            "placed": rng.random(n) > 0.1,
+            "n_fallbacks": rng.integers(0, 2, n),
+            "torque_violations": np.zeros(n, dtype=np.int64),
+        }
+    )
+    table = report.outcome_table(recs)
+    assert table["n_trials"].sum() == n
+    for row in table.iter_rows(named=True):
+        g = recs.filter((pl.col("condition") == row["condition"]) & (pl.col("mode") == row["mode"]))
+        assert row["n_trials"] == g.height
+        assert row["mean_spilled_fraction"] == round(float(g["spilled_fraction"].mean()), 4)
+        assert row["frac_trials_spilling"] == round(float((g["n_spilled"] > 0).mean()), 4)
+        assert row["mean_completion_time_s"] == round(float(g["completion_time_s"].mean()), 4)
+        assert row["qp_fallbacks"] == int(g["n_fallbacks"].sum())
+    md = report.outcome_markdown(table, synthetic=True)
+    assert "SYNTHETIC" in md and md.count("\n| ") == table.height + 1
+
+
+def test_table_i_beside_the_paper():
+    import polars as pl
+
+    from carefulness import report
+    from carefulness.stages import prediction_schema
+
+    rows = []
+    for i in range(10):
+        for cond, true in (("empty", "not_careful"), ("full", "careful")):
+            pred = true if i < 8 else ("careful" if true == "not_careful" else "not_careful")
+            rows.append({"participant": "p07", "object": "mug", "condition": cond, "trial": str(i), "task": "pick-place",
+                         "synthetic": False, "split": "pick-place", "true_label": true, "classifier": "paper",
+                         "predicted_label": pred, "decision_step": 3, "decision_time_s": 0.025, "p_careful": 0.5,
+                         "committed": None, "n_steps": 100, "duration_s": 0.8})
+    frame, md = report.table_i(pl.DataFrame(rows, schema=prediction_schema()), "paper", synthetic=False)
+    rates = {(r["true"], r["predicted"]): r["rate"] for r in frame.iter_rows(named=True)}
+    assert rates[("empty (not careful)", "not_careful")] == 0.8
+    assert rates[("full (careful)", "careful")] == 0.8
+    assert "0.93" in md and "0.07" in md and "SYNTHETIC" not in md
