@@ -365,3 +365,18 @@ def test_table_i_beside_the_paper():
     assert rates[("empty (not careful)", "not_careful")] == 0.8
     assert rates[("full (careful)", "careful")] == 0.8
     assert "0.93" in md and "0.07" in md and "SYNTHETIC" not in md
+
+
+def test_fig7_renders_offscreen(tmp_path):
+    """Fig. 7 is a real offscreen MuJoCo rendering (EGL): not blank, same pixels twice."""
+    import matplotlib.image as mpimg
+    import numpy as np
+
+    from carefulness import report
+
+    report.render_setup(tmp_path / "a")
+    report.render_setup(tmp_path / "b")
+    img = mpimg.imread(tmp_path / "a.png")
+    assert img.ndim == 3 and img.shape[0] > 200
+    assert float(np.std(img[..., :3])) > 0.05  # a scene, not a blank frame
+    assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
