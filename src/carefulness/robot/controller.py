@@ -101,17 +101,25 @@ NOT_CAREFUL = ModeParams(
 )
 
 
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
+
+
+def _zero3() -> np.ndarray:
+    return _ZERO3
+
+
 @dataclass(frozen=True)
 class TaskTarget:
     """Desired tool-frame motion, world frame: position [m], velocity [m/s], acceleration [m/s^2];
     orientation (3, 3) with angular velocity [rad/s] and acceleration [rad/s^2] (None: no orientation task)."""
 
     pos: np.ndarray
-    vel: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    acc: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    vel: np.ndarray = field(default_factory=_zero3)  # defaults: one shared read-only zero vector
+    acc: np.ndarray = field(default_factory=_zero3)
     rot: np.ndarray | None = None
-    ang_vel: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    ang_acc: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    ang_vel: np.ndarray = field(default_factory=_zero3)
+    ang_acc: np.ndarray = field(default_factory=_zero3)
     #: Hold ``rot`` even in a mode that leaves the orientation free (e.g. while grasping).
     orientation_required: bool = False
 
@@ -232,31 +240,71 @@ class QPController:
         self.n_fallbacks = 0
         self.n_steps = 0
         self._qp: proxqp.dense.QP | None = None
-        # QP data, preallocated and updated in place.
+        # QP data, preallocated and updated in place; only the changing blocks are written per step.
         self._A = np.zeros((7, 14))
-        self._A[:, 7:] = -np.eye(7)
-        self._H = np.zeros((14, 14))
-        self._g = np.zeros(14)
+        self._A[:, 7:] = -np.eye(7)  # constant: the -tau part of [M, -I]
+        self._AM = self._A[:, :7]  # M goes here
+        self._H = np.zeros((14, 14))  # tau block (torque regularisation) set by the params setter
+        self._H7 = self._H[:7, :7]
+        self._g = np.zeros(14)  # the tau part stays zero
+        self._g7 = self._g[:7]
         self._b = np.zeros(7)
         self._lb = np.zeros(14)
         self._ub = np.zeros(14)
         self._lb[7:], self._ub[7:] = -self.tau_max, self.tau_max
+        self._lb7, self._ub7 = self._lb[:7], self._ub[:7]
         self._neg_tau_max = -self.tau_max
-        self._upper = np.triu(np.ones((7, 7), dtype=bool))
-        self._e = np.zeros(6)  # pose error
-        self._ed = np.zeros(6)  # velocity error
-        self._xdd = np.zeros(6)
-        self._r = np.zeros(6)
-        self._Jw = np.zeros((6, 7))
-        self._HJ = np.zeros((7, 7))
-        self._tmp7 = np.zeros(7)
-        # Acceleration-bound constants (see acceleration_bounds).
-        self._k_pos = 2.0 / (horizon * horizon)
-        self._inv_tv = 1.0 / vel_horizon
-        self._C_pos = self._k_pos * np.vstack([self.q_min, self.q_max])
-        self._C_vel = np.vstack([-self.qd_max, self.qd_max]) / vel_horizon
-        self._Pb = np.zeros((2, 7))
-        self._Vb = np.zeros((2, 7))
+        self._neg_damping = -np.asarray(dynamics.damping, float)
+        # State vector y = [sqrt(2 W) r (6), q (7), qd (7), 1], r = Jdot qd - xdd the task residual.
+        self._y = np.zeros(21)
+        self._y[20] = 1.0
+        self._r = self._y[:6]
+        self._yq, self._yqd = self._y[6:13], self._y[13:20]
+        self._yw = self._y[6:21]  # [q, qd, 1]
+        self._ones14 = np.ones(14)
+        self._ones21 = np.ones(21)
+        self._RRt = np.zeros((3, 3))
+        self._H7buf = np.zeros((7, 7))
+        # Target slots of u (vel, acc, ang_vel, ang_acc) that may hold non-zero values; a target field that is
+        # the shared zero default is not copied into a slot already zero.
+        self._u_nz = [True, True, True, True]
+        # Task inputs u = [x_d - x, xd_d, xdd_d (position, 3 each), log3(R_d R^T), w_d, wd_d (3 each), vel (6),
+        # Jdot qd (6)]; r = R u with R per mode (see the params setter).
+        self._u = np.zeros(30)
+        self._u_epos, self._u_vel, self._u_acc = self._u[0:3], self._u[3:6], self._u[6:9]
+        self._u_erot, self._u_angvel, self._u_angacc = self._u[9:12], self._u[12:15], self._u[15:18]
+        self._u_rot = self._u[9:18]
+        self._u_v, self._u_jdqd = self._u[18:24], self._u[24:30]
+        # Objective factor G (28, 7), rows [sqrt(2 w_post) I (7); sqrt(2 W) J (6); 2 w_post kp_post I (7);
+        # 2 w_post kd_post I (7); c], c = -2 w_post kp_post q_post: H_qdd = G[:13]^T G[:13] and
+        # g_qdd = G[7:]^T y with y = [sqrt(2 W) r, q, qd, 1]. Only the J rows change per step.
+        self._G = np.zeros((28, 7))
+        self._G_J = self._G[7:13]
+        self._GH, self._GHt, self._Ggt = self._G[:13], self._G[:13].T, self._G[7:].T
+        # Acceleration bounds (see acceleration_bounds) as one linear map of [q, qd, 1]: rows position lower,
+        # position upper, velocity lower, velocity upper.
+        k, tv = 2.0 / (horizon * horizon), 1.0 / vel_horizon
+        K = np.zeros((28, 15))
+        eye = np.eye(7)
+        for i, (lim, pos) in enumerate(((self.q_min, True), (self.q_max, True), (-self.qd_max, False),
+                                        (self.qd_max, False))):
+            rows = K[7 * i:7 * i + 7]
+            if pos:
+                rows[:, :7] = -k * eye
+                rows[:, 7:14] = -k * horizon * eye
+                rows[:, 14] = k * lim
+            else:
+                rows[:, 7:14] = -tv * eye
+                rows[:, 14] = tv * lim
+        # Two more blocks for the crossing test: position upper - velocity lower, velocity upper - position lower
+        # (the other two pairs cannot cross).
+        self._K = np.vstack([K, K[7:14] - K[14:21], K[21:28] - K[0:7]])
+        self._S = np.zeros(42)
+        self._S_plo, self._S_phi, self._S_vlo, self._S_vhi = (self._S[7 * i:7 * i + 7] for i in range(4))
+        self._S_gap = self._S[28:]
+        self._x = None  # the solver's live solution vector and info (cached per QP object)
+        self._info = None
+        self._q_posture = np.zeros(7)
         self.set_posture(np.zeros(7) if q_posture is None else q_posture)
         self.params = params
 
@@ -270,23 +318,33 @@ class QPController:
     def params(self, params: ModeParams) -> None:
         self._params = params
         p = params
-        self._kp6 = {
-            True: np.array([p.kp_pos] * 3 + [p.kp_rot] * 3),
-            False: np.array([p.kp_pos] * 3 + [0.0] * 3),
-        }
-        self._kd6 = {
-            True: np.array([p.kd("pos")] * 3 + [p.kd("rot")] * 3),
-            False: np.array([p.kd("pos")] * 3 + [p.kd_rot_free] * 3),
-        }
-        # 2 W, as a column to scale J's rows (objective 2 J^T W J, gradient 2 J^T W r).
-        self._w2 = {
-            True: (2.0 * np.array([p.w_pos] * 3 + [p.w_rot] * 3))[:, None],
-            False: (2.0 * np.array([p.w_pos] * 3 + [p.w_rot_free] * 3))[:, None],
-        }
-        self._H_post = 2.0 * p.w_posture * np.eye(7)
+        kp6 = {True: np.array([p.kp_pos] * 3 + [p.kp_rot] * 3), False: np.array([p.kp_pos] * 3 + [0.0] * 3)}
+        kd6 = {True: np.array([p.kd("pos")] * 3 + [p.kd("rot")] * 3),
+               False: np.array([p.kd("pos")] * 3 + [p.kd_rot_free] * 3)}
+        # sqrt(2 W): objective 2 J^T W J = (sqrt(2 W) J)^T (sqrt(2 W) J), gradient 2 J^T W r.
+        sw2 = {True: np.sqrt(2.0 * np.array([p.w_pos] * 3 + [p.w_rot] * 3)),
+               False: np.sqrt(2.0 * np.array([p.w_pos] * 3 + [p.w_rot_free] * 3))}
+        # sqrt(2 W) r, r = Jdot qd - xdd = Jdot qd - Kp e - Kd (v_d - v) - a_d, as R u (see __init__ for u).
+        self._mats = {}
+        for hold in (True, False):
+            R = np.zeros((6, 30))
+            for j in range(3):
+                R[j, j], R[j, 3 + j], R[j, 6 + j] = -kp6[hold][j], -kd6[hold][j], -1.0
+                if hold:
+                    R[3 + j, 9 + j], R[3 + j, 12 + j], R[3 + j, 15 + j] = -kp6[hold][3 + j], -kd6[hold][3 + j], -1.0
+            R[np.arange(6), 18 + np.arange(6)] = kd6[hold]
+            R[np.arange(6), 24 + np.arange(6)] = 1.0
+            w = sw2[hold]
+            # a scalar weight when uniform (a cheaper multiply per step)
+            self._mats[hold] = (w[:, None] * R, float(w[0]) if np.all(w == w[0]) else w[:, None].copy())
         self._H[7:, 7:] = 2.0 * p.w_tau * np.eye(7)
         self._c_kp_post = 2.0 * p.w_posture * p.kp_posture
         self._c_kd_post = 2.0 * p.w_posture * p.kd("posture")
+        G, eye = self._G, np.eye(7)
+        G[:7] = np.sqrt(2.0 * p.w_posture) * eye
+        G[13:20] = self._c_kp_post * eye
+        G[20:27] = self._c_kd_post * eye
+        G[27] = -self._c_kp_post * self._q_posture
 
     def set_mode(self, params: ModeParams) -> None:
         """Switch handling mode (gains, weights, orientation task)."""
@@ -297,7 +355,18 @@ class QPController:
         qp = np.array(q_posture, dtype=float).reshape(7)
         if not np.all(np.isfinite(qp)):
             raise ValueError("the posture must be 7 finite joint angles [rad]")
-        self.q_posture = qp
+        self._q_posture = qp
+        if hasattr(self, "_params"):
+            self._G[27] = -self._c_kp_post * qp
+
+    @property
+    def q_posture(self) -> np.ndarray:
+        """Posture [rad] of the null-space term (set it with :meth:`set_posture` or by assignment)."""
+        return self._q_posture
+
+    @q_posture.setter
+    def q_posture(self, q_posture: np.ndarray) -> None:
+        self.set_posture(q_posture)
 
     def _new_qp(self) -> proxqp.dense.QP:
         qp = proxqp.dense.QP(14, 7, 0, True)
@@ -337,17 +406,16 @@ class QPController:
         return ControlOutput(self.fallback_torque(q, qd), np.zeros(7), status, True, t_solve, iters, t_terms)
 
     def _bounds(self, q: np.ndarray, qd: np.ndarray) -> None:
-        """:func:`acceleration_bounds` into ``_lb[:7]``, ``_ub[:7]`` (fast path, same result)."""
-        lb, ub, P, V = self._lb[:7], self._ub[:7], self._Pb, self._Vb
-        qn = qd * self.horizon
-        qn += q
-        qn *= self._k_pos
-        np.subtract(self._C_pos, qn, out=P)  # rows: position lower, upper bound
-        np.multiply(qd, self._inv_tv, out=qn)
-        np.subtract(self._C_vel, qn, out=V)  # rows: velocity lower, upper bound
-        np.maximum(P[0], V[0], out=lb)
-        np.minimum(P[1], V[1], out=ub)
-        if np.less(ub, lb).any():  # rare: a joint beyond a limit; use the reference implementation
+        """:func:`acceleration_bounds` into ``_lb[:7]``, ``_ub[:7]`` (fast path, same result up to rounding).
+
+        Uses ``q``, ``qd`` from the state vector ``_y`` (written by :meth:`step`); ``q``, ``qd`` are only
+        used by the reference implementation when the bounds cross."""
+        lb, ub = self._lb7, self._ub7
+        self._K.dot(self._yw, out=self._S)  # position lower, upper; velocity lower, upper; gaps
+        np.maximum(self._S_plo, self._S_vlo, out=lb)
+        np.minimum(self._S_phi, self._S_vhi, out=ub)
+        gap = self._S_gap
+        if gap[gap.argmin()] < 1e-6:  # rare: (nearly) crossed, a joint beyond a limit; use the reference
             lo, hi = acceleration_bounds(
                 q, qd, self.q_min, self.q_max, self.qd_max, horizon=self.horizon, vel_horizon=self.vel_horizon
             )
@@ -356,74 +424,81 @@ class QPController:
     def step(self, q: np.ndarray, qd: np.ndarray, target: TaskTarget) -> ControlOutput:
         """Solve one control step at state ``(q, qd)`` for ``target``; never raises on bad numbers."""
         self.n_steps += 1
-        q = np.asarray(q, dtype=float)
-        qd = np.asarray(qd, dtype=float)
         t0 = time.perf_counter()
-        if not math.isfinite(q.sum() + qd.sum()):
-            return self._fallback(q, qd, "invalid_input", 0.0, 0, 0.0)
+        yq, yqd = self._yq, self._yqd
+        yq[:] = q  # the state vector y holds (q, qd): every linear map below reads it
+        yqd[:] = qd
         dyn = self.dyn
-        A = self._A
-        dyn.compute(q, qd, M_out=A[:, :7])  # the symmetric M goes straight into the equality matrix
+        # Pinocchio is NaN-safe (no exception, NaN out), so one finiteness test of y below covers (q, qd)
+        # and the target. M goes straight into the equality matrix, J qd into u.
+        dyn.compute(yq, yqd, M_out=self._AM, vel_out=self._u_v)
         t1 = time.perf_counter()
         t_terms = (t1 - t0) * 1e6
         p = self._params
         hold = target.rot is not None and (p.hold_orientation or target.orientation_required)
-        # Task acceleration (paper Eq. 7): xdd = Kp e + Kd ed + xdd_d.
-        e, ed, xdd, vel = self._e, self._ed, self._xdd, dyn.vel
-        np.subtract(target.pos, dyn.pos, out=e[:3])
-        np.subtract(target.vel, vel[:3], out=ed[:3])
-        xdd[:3] = target.acc
+        # Task residual r = Jdot qd - xdd, xdd = Kp e + Kd ed + xdd_d (paper Eq. 7), as one map of u.
+        np.subtract(target.pos, dyn.pos, out=self._u_epos)
+        nz = self._u_nz
+        v = target.vel
+        if nz[0] or v is not _ZERO3:
+            self._u_vel[:] = v
+            nz[0] = v is not _ZERO3
+        v = target.acc
+        if nz[1] or v is not _ZERO3:
+            self._u_acc[:] = v
+            nz[1] = v is not _ZERO3
         if hold:
-            e[3:] = pin.log3(target.rot @ dyn.rot.T)
-            np.subtract(target.ang_vel, vel[3:], out=ed[3:])
-            xdd[3:] = target.ang_acc
-        else:  # orientation free: only damp the angular velocity (gain kd_rot_free)
-            e[3:] = 0.0
-            np.negative(vel[3:], out=ed[3:])
-            xdd[3:] = 0.0
-        e *= self._kp6[hold]
-        ed *= self._kd6[hold]
-        xdd += e
-        xdd += ed
-        if not math.isfinite(xdd.sum()):
-            return self._fallback(q, qd, "invalid_input", 0.0, 0, t_terms)
-        # Objective: H = 2 J^T W J + 2 w_post I (+ 2 w_tau I on tau), g = 2 J^T W (Jdot qd - xdd) - 2 w_post qdd_post.
-        J, Jw, H, g = dyn.J, self._Jw, self._H, self._g
-        np.multiply(J, self._w2[hold], out=Jw)
-        np.dot(Jw.T, J, out=self._HJ)
-        self._HJ += self._H_post
-        H[:7, :7] = self._HJ
-        np.subtract(dyn.Jdqd, xdd, out=self._r)
-        g7 = g[:7]
-        np.dot(Jw.T, self._r, out=g7)
-        tmp = self._tmp7
-        np.subtract(q, self.q_posture, out=tmp)
-        tmp *= self._c_kp_post
-        g7 += tmp
-        np.multiply(qd, self._c_kd_post, out=tmp)
-        g7 += tmp
+            self._u_erot[:] = pin.log3(np.dot(target.rot, dyn.rot.T, out=self._RRt))
+            v = target.ang_vel
+            if nz[2] or v is not _ZERO3:
+                self._u_angvel[:] = v
+                nz[2] = v is not _ZERO3
+            v = target.ang_acc
+            if nz[3] or v is not _ZERO3:
+                self._u_angacc[:] = v
+                nz[3] = v is not _ZERO3
+        else:  # orientation free: only damp the angular velocity (gain kd_rot_free, in R)
+            self._u_rot.fill(0.0)
+            nz[2] = nz[3] = False
+        self._u_jdqd[:] = dyn.Jdqd
+        R, sw2 = self._mats[hold]
+        R.dot(self._u, out=self._r)  # sqrt(2 W) r
+        if not math.isfinite(self._y.dot(self._ones21)):  # y = [sqrt(2 W) r, q, qd, 1]
+            q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
+            return self._fallback(q, qd, "invalid_input", 0.0, 0, t_terms if math.isfinite(q.sum() + qd.sum())
+                                  else 0.0)
+        # Objective: H = 2 J^T W J + 2 w_post I (+ 2 w_tau I on tau), g = 2 J^T W r + 2 w_post (Kp_post (q -
+        # q_post) + Kd_post qd) (zero on tau); see __init__ for G.
+        np.multiply(dyn.J, sw2, out=self._G_J)
+        self._GHt.dot(self._GH, out=self._H7buf)
+        self._H7[...] = self._H7buf
+        self._Ggt.dot(self._y, out=self._g7)
         # Equality: M qdd - tau = -(h + D qd).
         b = self._b
-        np.multiply(dyn.damping, qd, out=b)
-        b += dyn.h
-        np.negative(b, out=b)
-        self._bounds(q, qd)
+        np.multiply(self._neg_damping, yqd, out=b)
+        b -= dyn.h
+        self._bounds(yq, yqd)
         try:
             if self._qp is None:
-                self._qp = self._new_qp()
-                self._qp.init(H, g, A, b, None, None, None, self._lb, self._ub)
+                qp = self._new_qp()
+                qp.init(self._H, self._g, self._A, b, None, None, None, self._lb, self._ub)
+                self._qp = qp
+                res = qp.results
+                self._x, self._info = res.x, res.info  # live views, valid as long as qp
             else:
-                self._qp.update(H, g, A, b, None, None, None, self._lb, self._ub)
-            self._qp.solve()
+                qp = self._qp
+                qp.update(self._H, self._g, self._A, b, None, None, None, self._lb, self._ub,
+                          update_preconditioner=False)
+            qp.solve()
         except (RuntimeError, ValueError) as exc:  # proxsuite rejects malformed data
-            return self._fallback(q, qd, f"error: {exc}", (time.perf_counter() - t1) * 1e6, 0, t_terms)
+            return self._fallback(yq.copy(), yqd.copy(), f"error: {exc}", (time.perf_counter() - t1) * 1e6, 0,
+                                  t_terms)
         t_solve = (time.perf_counter() - t1) * 1e6
-        res = self._qp.results
-        info = res.info
+        info = self._info
         status = info.status
-        x = res.x
-        if status != _SOLVED or not math.isfinite(x.sum()):
-            return self._fallback(q, qd, status.name, t_solve, int(info.iter), t_terms)
+        x = self._x
+        if status != _SOLVED or not math.isfinite(x.dot(self._ones14)):
+            return self._fallback(yq.copy(), yqd.copy(), status.name, t_solve, int(info.iter), t_terms)
         tau = np.maximum(x[7:], self._neg_tau_max)
         np.minimum(tau, self.tau_max, out=tau)
         return ControlOutput(tau, x[:7].copy(), _SOLVED_NAME, False, t_solve, int(info.iter), t_terms)

@@ -203,7 +203,12 @@ class ArmDynamics:
         self._upper = np.triu(np.ones((7, 7), dtype=bool))
 
     def compute(
-        self, q: np.ndarray, qd: np.ndarray, frame: int | None = None, M_out: np.ndarray | None = None
+        self,
+        q: np.ndarray,
+        qd: np.ndarray,
+        frame: int | None = None,
+        M_out: np.ndarray | None = None,
+        vel_out: np.ndarray | None = None,
     ) -> None:
         """One Pinocchio pass at ``(q, qd)``, results in place (the control hot path).
 
@@ -215,7 +220,10 @@ class ArmDynamics:
         ``self.J`` (6, 7), ``self.Jdqd`` (6,), ``self.vel`` (6,), ``self.pos``
         (3,), ``self.rot`` (3, 3). The arrays are valid until the next call.
         ``M_out`` (a (7, 7) array or view, e.g. a block of the QP's equality
-        matrix) receives the symmetric M instead of ``self.M``.
+        matrix) receives the symmetric M instead of ``self.M``; ``vel_out``
+        (a contiguous (6,) array or view) receives ``vel = J qd`` (then
+        ``self.vel`` is ``vel_out``; the same as Pinocchio's frame velocity up
+        to rounding, without the extra Pinocchio call).
         """
         model, data = self.model, self.data
         fid = self.tool_frame if frame is None else frame
@@ -226,11 +234,14 @@ class ArmDynamics:
         np.copyto(M, Mu, where=self._upper)
         self.h = data.nle
         oMf = pin.updateFramePlacement(model, data, fid)
-        self.J = pin.getFrameJacobian(model, data, fid, _LWA)
+        self.J = J = pin.getFrameJacobian(model, data, fid, _LWA)
         # data.a holds the zero-acceleration (bias) accelerations after computeAllTerms,
         # so the frame's classical acceleration is Jdot qd.
         self.Jdqd = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
-        self.vel = pin.getFrameVelocity(model, data, fid, _LWA).vector
+        if vel_out is None:
+            self.vel = pin.getFrameVelocity(model, data, fid, _LWA).vector
+        else:
+            self.vel = np.dot(J, qd, out=vel_out)
         self.pos = oMf.translation
         self.rot = oMf.rotation
 
