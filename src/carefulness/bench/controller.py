@@ -47,13 +47,16 @@ def run(n_steps: int = 5000, seed: int = 0) -> dict:
     p0 = d.site(scene.tool_site).xpos.copy()
     R0 = d.site(scene.tool_site).xmat.reshape(3, 3).copy()
     targets = [p0 + rng.uniform(-0.08, 0.08, 3) for _ in range(max(1, n_steps // 500 + 1))]
-    terms, qp, total, step_ctrl = [], [], [], []
+    terms, qp, total, step_ctrl, cpu = [], [], [], [], []
     fallbacks = 0
     t_loop = time.perf_counter()
     for k in range(n_steps):
         t0 = time.perf_counter()
+        c0 = time.thread_time_ns()
         out = ctrl.step(d.qpos[qa], d.qvel[va], TaskTarget(pos=targets[k // 500], rot=R0))
+        c1 = time.thread_time_ns()
         t1 = time.perf_counter()
+        cpu.append((c1 - c0) / 1e3)
         d.ctrl[act] = out.tau
         mujoco.mj_step(m, d)
         t2 = time.perf_counter()
@@ -103,6 +106,8 @@ def run(n_steps: int = 5000, seed: int = 0) -> dict:
         "n_steps": n_steps,
         "seed": seed,
         "control_step": _stats(total),
+        # CPU time of the thread: insensitive to the process being pre-empted.
+        "control_step_cpu": _stats(cpu),
         "pinocchio_terms": _stats(terms),
         "qp": _stats(qp),
         "qp_fallbacks": int(fallbacks),
