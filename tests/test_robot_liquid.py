@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from carefulness.robot.demo import simulate_pick_place
-from carefulness.robot.liquid import LiquidParams, fill_spheres, liquid_body_ids, spilled_fraction
+from carefulness.robot.liquid import LiquidParams, fill_spheres, liquid_body_ids, spilled_fraction, spilled_mask
 from carefulness.robot.scene import DEFAULT_PLACE_POS, build_scene
 
 
@@ -23,6 +23,16 @@ def test_fill_levels_and_liquid_at_rest_inside_the_cup():
         d.qfrc_applied[scene.arm_dof_adr] = d.qfrc_bias[scene.arm_dof_adr]
         mujoco.mj_step(m, d)
     assert spilled_fraction(m, d, lp) == 0.0
+    # A sphere beside the cup, or fallen past the outside of its wall, has spilled.
+    ids = liquid_body_ids(m)
+    cup = m.body("cup").id
+    q = d.qpos.copy()
+    for k, off in ((0, (0.06, 0.0, 0.0)), (1, (0.037, 0.0, -0.05))):
+        adr = [m.jnt_qposadr[j] for j in range(m.njnt) if m.jnt_bodyid[j] == ids[k]]
+        d.qpos[adr] = np.asarray(off) + d.xpos[cup] - m.body_pos[ids[k]]
+    mujoco.mj_forward(m, d)
+    assert spilled_mask(m, d, lp).tolist() == [True, True] + [False] * (lp.count() - 2)
+    d.qpos[:] = q
     with pytest.raises(ValueError):
         LiquidParams(fill_fraction=1.5)
 
@@ -45,7 +55,8 @@ def test_careful_full_cup_spills_nothing_not_careful_spills(full_run):
     if r.mode == "careful":
         assert r.n_spilled == 0 and r.peak_gripper_tilt_deg < 8.0
     else:
-        assert r.n_spilled > 0 and r.peak_gripper_tilt_deg > 20.0
+        # The careless transport tilts the full cup past water's spill angle: a clear share spills.
+        assert r.spilled_fraction >= 0.15 and r.peak_gripper_tilt_deg > 20.0, r.summary()
 
 
 def test_empty_cup_never_spills_and_run_is_deterministic():
@@ -70,7 +81,18 @@ def test_static_spill_tilt_is_near_water_at_90_percent():
     from carefulness.robot.liquid import static_spill_tilt
 
     tilt = static_spill_tilt(LiquidParams(), step_deg=1.0, hold_s=0.2, max_deg=30.0)
-    assert 8.0 <= tilt <= 20.0, tilt
+    assert 12.0 <= tilt <= 20.0, tilt
+    # Each sphere stands for 1/n of the water: its cone's slope is the tilt at which water has lost
+    # that share (the first one: water's own spill angle).
+    slopes = np.degrees(LiquidParams().slopes())
+    assert abs(slopes[0] - np.degrees(np.arctan(9.4 / 35.0))) < 0.1 and np.all(np.diff(slopes) > 0)
+    assert np.degrees(LiquidParams(fill_fraction=0.5).slopes()[0]) > 50.0
+
+
+def test_half_full_cup_does_not_spill_in_either_mode():
+    for mode in ("careful", "not_careful"):
+        r = simulate_pick_place(mode, "half", with_track=False)
+        assert r.placed and r.n_spilled == 0, r.summary()
 
 
 @pytest.mark.parametrize("dx", [-0.05, 0.0, 0.05])

@@ -494,7 +494,7 @@ def record_demo(rrd_path: str | Path, *, record_every: int = 20) -> dict[str, Pi
                                                    colors=[(220, 40, 40)]), static=True)
             if tr.liquid is not None:
                 n_t, n_p, _ = tr.liquid.shape
-                rec.log(f"/{mode}/liquid", rr.Points3D.from_fields(radii=[0.007], colors=[(60, 140, 230)]),
+                rec.log(f"/{mode}/liquid", rr.Points3D.from_fields(radii=[LiquidParams().radius], colors=[(60, 140, 230)]),
                         static=True)
                 rec.send_columns(f"/{mode}/liquid", indexes=idx, columns=rr.Points3D.columns(
                     positions=tr.liquid.reshape(-1, 3)).partition([n_p] * n_t))

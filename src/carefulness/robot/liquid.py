@@ -1,37 +1,45 @@
-"""A granular proxy for the water in the cup: small rigid spheres whose escape is counted.
+"""A particle proxy for the water in the cup: small rigid spheres whose escape is counted.
 
-This is **not** a fluid simulation. The liquid is a few tens of rigid spheres
-(bodies on three slide joints each) poured into the cup; a sphere that leaves the cup's inner volume
-counts as spilled, and :func:`spilled_fraction` is the share of spheres that
-did. Choices, all in :class:`LiquidParams`:
+This is **not** a fluid simulation. The liquid is ``n_spheres`` (20) rigid
+spheres of 5 mm radius (bodies on three slide joints each); a sphere that
+leaves the cup counts as spilled, and :func:`spilled_fraction` is the share
+of spheres that did. Each sphere stands for an equal share of the water and
+is calibrated against water's *quasi-static* spill:
 
-- *Frictionless* (``condim`` 1) spheres, so the pile flows like a liquid
-  instead of standing like gravel, with stiff-ish contacts (``solref``
-  time constant a few steps) so it settles within a few tenths of a second.
-- Only the **surface of the liquid** is modelled: a film of twenty spheres
-  of 7 mm radius (a closely packed monolayer, about 19 fit, with one or two
-  on top) rests on an invisible, sphere-only disc (the *false bottom*); the
-  water below it is a non-colliding mass in the cup (true mass and centre
-  of mass). ``film`` (0.04 of the inner height) puts the false bottom so the
-  monolayer's centres lie about 7 mm below the rim at 90 % fill (the water
-  surface would be 9.4 mm below it): the depth was calibrated so that the
-  proxy's static spill tilt matches water's. Measured with
-  :func:`static_spill_tilt` (1 degree steps, 0.25 s held each): the default
-  full cup loses its first sphere at **13 degrees**; water at 90 % fill
-  spills at atan(9.4 / 35) = 15 degrees. The spill comes from the one or
-  two spheres on top of the monolayer rolling over the low rim; the packed
-  monolayer itself is jammed and barely leaves even at large tilts, so the
-  proxy says *whether* the surface spills, not how much water would be
-  lost (not-careful transport typically loses one sphere of twenty). The
-  tilt depends sharply on the count: 18 spheres (no sphere on top) do not
-  spill by 60 degrees, 22 have one above the rim from the start. With the
-  earlier deeper film (0.07) the first sphere left at about 52 degrees.
-- Contacts: the spheres touch each other, the cup (walls, base, false bottom),
-  the table, the shelf and the floor (collision bit 2), never the robot or the
-  gripper (bit 1), so they cannot jam the grasp.
+- Water filled to depth ``h`` in a cylinder of inner radius ``R`` with
+  freeboard ``f`` (rim minus level), held at tilt ``theta``, keeps its surface
+  horizontal and has lost the share ``(R tan(theta) - f) / h`` of its volume
+  (while the surface does not uncover the base). Sphere ``k`` (k = 0 .. n-1)
+  stands for the k-th share: it leaves at the tilt ``theta_k`` where that
+  share reaches ``k / n``, ``tan(theta_k) = (f + k h / n) / R``. At 90 % fill
+  (f = 9.4 mm, h = 84.6 mm) these are 15, 21, 27, 32, 37, ... 69 degrees; at
+  50 % fill 53 .. 69 degrees.
+- Sphere ``k`` rests in its own invisible **cone** on the cup body (a small
+  flat centre and ``n_facets`` planar facets) that rises at the slope
+  ``theta_k`` to the rim. A frictionless particle in a cone stays at its
+  centre while the effective gravity in the cup frame (gravity minus the
+  cup's acceleration) is less than ``theta_k`` from the cup's axis, and
+  slides up and over the rim when the excess lasts long enough. So the
+  spilled fraction follows both the tilt and the accelerations of the
+  motion, a brief excess moves a sphere only part way, and an upright,
+  gently moved cup never spills.
+- The spheres touch only their own cone and, once spilled, the table, the
+  shelf and the floor (collision bit 2 and one bit per sphere, 4 .. 2^30):
+  never each other (no jamming, few contacts), the cup's walls or the robot.
+  The water's mass (less the spheres') is a non-colliding cylinder at its
+  true centre of mass.
+
+Measured with :func:`static_spill_tilt` (1 degree steps, 0.25 s held): the
+full cup loses its first sphere at 16 degrees (water: 15), the half-full cup
+at 56 (water: 53). What the proxy does not have: sloshing (no waves, no
+run-up at the wall), so a fast motion spills no more than its effective tilt
+and its duration imply; it measures how far and how long a motion exceeded
+water's spill angle, not litres lost.
 
 The fill level per condition: ``fill_fraction`` of the cup's inner height
-(``empty`` -> no spheres, ``full`` -> 0.9); the film sits at that level.
+(``empty`` -> no spheres, ``full`` -> 0.9). The cup has 20 * 13 sphere-only
+geoms, so the liquid switches MuJoCo's collision midphase off (a pure
+pruning step, the same contacts, much cheaper here).
 
 SI units; the cup frame is the cup body's frame (z up from the underside of
 its base).
@@ -63,6 +71,8 @@ LIQUID_PREFIX = "liquid"
 #: Collision bit of the liquid (the robot and the gripper use bit 1 only).
 LIQUID_BIT = 2
 WATER_DENSITY = 1000.0  # kg/m^3
+#: Collision bits 4 .. 2^30 carry one sphere and its cone each.
+MAX_SPHERES = 29
 
 
 @dataclass(frozen=True)
@@ -70,44 +80,45 @@ class LiquidParams:
     """The sphere proxy for the liquid (SI units).
 
     ``fill_fraction``: liquid level as a fraction of the cup's inner height
-    (0 = empty: no spheres); ``n_spheres``: spheres of the surface film (a
-    monolayer with a small heap); ``radius`` [m]; ``density`` [kg/m^3] of a
-    sphere; ``film``: depth of the film as a fraction of the inner height (the
-    false bottom lies at ``fill_fraction - film``); ``solref`` (time constant
-    [s], damping ratio) and ``solimp`` of the sphere contacts; ``gap`` [m]
-    between spheres in the initial layout; ``escape_margin`` [m]: how far
-    beyond the inner wall or above the rim a sphere centre must be to count as
-    spilled.
+    (0 = empty: no spheres); ``n_spheres``: number of spheres (each stands for
+    an equal share of the water); ``radius`` [m]; ``density`` [kg/m^3] of a
+    sphere; ``n_facets``: planar facets of each sphere's cone; ``solref``
+    (time constant [s], damping ratio) and ``solimp`` of the sphere contacts;
+    ``escape_margin`` [m]: how far beyond the cup's inner radius a sphere
+    centre must be to count as spilled.
     """
 
     fill_fraction: float = 0.9
     n_spheres: int = 20
-    radius: float = 0.007
+    radius: float = 0.005
     density: float = WATER_DENSITY
-    film: float = 0.04
+    n_facets: int = 12
     solref: tuple[float, float] = (0.004, 1.0)
     solimp: tuple[float, float, float, float, float] = (0.9, 0.95, 0.001, 0.5, 2.0)
-    gap: float = 0.0015
     escape_margin: float = 0.004
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.fill_fraction <= 1.0:
             raise ValueError(f"LiquidParams.fill_fraction must be in [0, 1], got {self.fill_fraction}")
-        if not 0.0 < self.film < 1.0:
-            raise ValueError(f"LiquidParams.film must be in (0, 1), got {self.film}")
         if self.radius <= 0 or self.density <= 0:
             raise ValueError("LiquidParams: radius and density must be positive")
-        if self.n_spheres < 0:
-            raise ValueError("LiquidParams.n_spheres must be non-negative")
-
-    @property
-    def floor_fraction(self) -> float:
-        """Height of the false bottom as a fraction of the cup's inner height (never below 0)."""
-        return max(0.0, self.fill_fraction - self.film)
+        if not 0 <= self.n_spheres <= MAX_SPHERES:
+            raise ValueError(f"LiquidParams.n_spheres must be in [0, {MAX_SPHERES}]")
+        if self.n_facets < 3:
+            raise ValueError("LiquidParams.n_facets must be at least 3")
 
     def count(self, cup: CupGeometry = CUP) -> int:
         """Number of spheres for this fill level (:func:`fill_spheres`)."""
         return fill_spheres(self.fill_fraction, self, cup)
+
+    def slopes(self, cup: CupGeometry = CUP) -> np.ndarray:
+        """(n,) slope [rad] of each sphere's cone: the static tilt at which water in this cup
+        has lost k / n of its volume, k = 0 .. n - 1 (``atan((freeboard + k / n * depth) / R)``)."""
+        n = self.count(cup)
+        depth = self.fill_fraction * _inner_height(cup)
+        freeboard = _inner_height(cup) - depth
+        k = np.arange(n, dtype=float)
+        return np.arctan2(freeboard + k / max(n, 1) * depth, cup.inner_radius)
 
 
 def _inner_height(cup: CupGeometry) -> float:
@@ -116,42 +127,28 @@ def _inner_height(cup: CupGeometry) -> float:
 
 def fill_spheres(fill_fraction: float, params: LiquidParams | None = None, cup: CupGeometry = CUP) -> int:
     """Spheres for a liquid level at ``fill_fraction`` of the cup's inner height: none for an
-    empty cup, else the surface film's ``n_spheres`` (the film follows the level)."""
+    empty cup, else ``n_spheres``."""
     p = params or LiquidParams()
     return 0 if fill_fraction <= 0.0 else int(p.n_spheres)
 
 
+def _cone(slope: float, p: LiquidParams, cup: CupGeometry) -> tuple[float, float]:
+    """(flat radius [m], height of the flat centre [m]) of a cone of ``slope`` ending at the rim."""
+    # The smallest flat centre on which the resting sphere touches the flat only (one contact);
+    # a wider one lets it slide freely and run up the cone.
+    flat = p.radius * math.tan(slope / 2) + 0.001
+    return flat, cup.height - (cup.inner_radius - flat) * math.tan(slope)
+
+
 def sphere_layout(n: int, params: LiquidParams | None = None, cup: CupGeometry = CUP) -> np.ndarray:
-    """Initial sphere centres (n, 3) in the cup frame: hexagonal layers from the false bottom up,
-    alternate layers shifted, ``gap`` apart (the pile settles from there)."""
+    """Initial sphere centres (n, 3) in the cup frame: each on the axis, resting on the flat
+    centre of its own cone."""
     p = params or LiquidParams()
-    r, d = p.radius, 2.0 * p.radius + p.gap
-    rmax = cup.inner_radius - r - p.gap
-    if rmax < 0:
-        raise ValueError(f"spheres of radius {r} m do not fit in a cup of inner radius {cup.inner_radius} m")
-    layers: list[np.ndarray] = []
-    for shift in (0.0, 0.5):
-        pts = []
-        k = int(math.ceil(rmax / d)) + 2
-        for i in range(-k, k + 1):
-            for j in range(-k, k + 1):
-                x = (i + shift + 0.5 * (j % 2)) * d
-                y = j * d * math.sqrt(3.0) / 2.0 + shift * d / (2.0 * math.sqrt(3.0))
-                if math.hypot(x, y) <= rmax + 1e-12:
-                    pts.append((x, y))
-        pts.sort(key=lambda a: (round(math.hypot(*a), 9), math.atan2(a[1], a[0])))
-        layers.append(np.array(pts).reshape(-1, 2))
-    z0 = cup.base_thickness + p.floor_fraction * _inner_height(cup) + r + p.gap
-    dz = d * math.sqrt(2.0 / 3.0) if all(len(a) > 1 for a in layers) else d
-    out = []
-    layer = 0
-    while len(out) < n:
-        for x, y in layers[layer % 2]:
-            if len(out) == n:
-                break
-            out.append((x, y, z0 + layer * dz))
-        layer += 1
-    return np.array(out, dtype=float).reshape(n, 3)
+    p = LiquidParams(**{**p.__dict__, "n_spheres": n, "fill_fraction": p.fill_fraction or 1e-9})
+    out = np.zeros((n, 3))
+    for k, a in enumerate(p.slopes(cup)):
+        out[k, 2] = _cone(float(a), p, cup)[1] + p.radius
+    return out
 
 
 def add_liquid(
@@ -163,11 +160,13 @@ def add_liquid(
     cup: CupGeometry = CUP,
 ) -> list[str]:
     """Pour the liquid into the cup of ``spec`` (standing upright at ``cup_pos`` [m], its base's
-    underside): the false bottom on the cup body and ``params.count()`` free spheres
-    ``liquid0``, ``liquid1``, ... in the world. Returns the sphere body names.
+    underside): one cone per sphere on the cup body, the non-colliding water mass, and
+    ``params.count()`` free spheres ``liquid0``, ``liquid1``, ... in the world. Returns the
+    sphere body names.
 
-    Also gives the cup, the floor, the table and the shelf collision bit 2 so
-    the spheres touch them (and nothing of the robot).
+    Also gives the floor, the table and the shelf collision bit 2 so spilled
+    spheres land on them; a sphere touches nothing else but its own cone (no
+    other sphere, no cup wall, nothing of the robot).
     """
     p = params or LiquidParams()
     n = p.count(cup)
@@ -176,41 +175,59 @@ def add_liquid(
         raise ValueError(f"the spec has no body {cup_body_name!r} to pour the liquid into")
     both = 1 | LIQUID_BIT
     for g in spec.geoms:
-        if g.name in ("floor", "table", "shelf") or g.name.startswith(("cup_base", "cup_wall")):
+        if g.name in ("floor", "table", "shelf"):
             g.contype, g.conaffinity = both, both
     if n == 0:
         return []
-    h_floor = p.floor_fraction * _inner_height(cup)
-    if h_floor > 0:
-        # The false bottom (sphere contacts only, massless) and, below it, the water it stands for:
-        # a non-colliding cylinder holding that mass at its true centre of mass.
+    # The cup body now has hundreds of geoms, of which a sphere may touch only its own cone's: the
+    # contype / conaffinity filter rejects the others at once, whereas the midphase (a bounding
+    # volume tree per body pair) costs about 10 us per sphere and step. A pure pruning step:
+    # switching it off finds the same contacts.
+    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
+    R = cup.inner_radius
+    t = 0.002  # plate thickness
+    nf = p.n_facets
+    half_w = R * math.tan(math.pi / nf) + 0.001
+    for i, slope in enumerate(p.slopes(cup)):
+        bit = 1 << (2 + i)  # bits 4, 8, ...: sphere i and its cone only
+        flat, z_flat = _cone(float(slope), p, cup)
+        rgba = [0.2, 0.45, 0.9, 0.15]
         cup_body.add_geom(
-            name="cup_false_bottom",
-            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-            size=[cup.inner_radius, 0.001, 0],
-            pos=[0, 0, cup.base_thickness + h_floor - 0.001],
-            mass=0.0,
-            contype=LIQUID_BIT,
-            conaffinity=LIQUID_BIT,
-            rgba=[0.2, 0.45, 0.9, 0.6],
-            group=1,
+            name=f"cup_cone{i}_flat", type=mujoco.mjtGeom.mjGEOM_BOX, size=[flat + 0.0005, flat + 0.0005, t / 2],
+            pos=[0, 0, z_flat - t / 2], mass=0.0, contype=bit, conaffinity=bit, rgba=rgba, group=3,
         )
+        run = R - flat
+        half_l = 0.5 * run / math.cos(slope) + 0.0005
+        rho_mid = flat + 0.5 * run
+        z_mid = z_flat + 0.5 * run * math.tan(slope)
+        qy = np.array([math.cos(-slope / 2), 0, math.sin(-slope / 2), 0])  # radial axis tilted up
+        for k in range(nf):
+            a = 2 * math.pi * k / nf
+            qz = np.array([math.cos(a / 2), 0, 0, math.sin(a / 2)])
+            q = np.zeros(4)
+            mujoco.mju_mulQuat(q, qz, qy)
+            normal = np.array([-math.sin(slope) * math.cos(a), -math.sin(slope) * math.sin(a), math.cos(slope)])
+            centre = np.array([rho_mid * math.cos(a), rho_mid * math.sin(a), z_mid]) - normal * t / 2
+            cup_body.add_geom(
+                name=f"cup_cone{i}_{k}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half_l, half_w, t / 2],
+                pos=list(centre), quat=list(q), mass=0.0, contype=bit, conaffinity=bit, rgba=rgba, group=3,
+            )
+    # The water: a non-colliding cylinder holding its mass (less the spheres') at its true centre
+    # of mass.
+    h_water = p.fill_fraction * _inner_height(cup)
+    m_spheres = n * p.density * 4.0 / 3.0 * math.pi * p.radius**3
+    m_water = max(0.0, WATER_DENSITY * math.pi * R**2 * h_water - m_spheres)
+    if m_water > 0:
         cup_body.add_geom(
-            name="cup_water_below",
-            type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-            size=[cup.inner_radius * 0.98, h_floor / 2, 0],
-            pos=[0, 0, cup.base_thickness + h_floor / 2],
-            mass=WATER_DENSITY * math.pi * cup.inner_radius**2 * h_floor,
-            contype=0,
-            conaffinity=0,
-            rgba=[0.2, 0.45, 0.9, 0.35],
-            group=1,
+            name="cup_water", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+            size=[R * 0.98, h_water / 2, 0], pos=[0, 0, cup.base_thickness + h_water / 2], mass=m_water,
+            contype=0, conaffinity=0, rgba=[0.2, 0.45, 0.9, 0.35], group=1,
         )
     pos = sphere_layout(n, p, cup) + np.asarray(cup_pos, float)
     names = []
-    for k in range(n):
-        name = f"{LIQUID_PREFIX}{k}"
-        body = spec.worldbody.add_body(name=name, pos=list(pos[k]))
+    for i in range(n):
+        name = f"{LIQUID_PREFIX}{i}"
+        body = spec.worldbody.add_body(name=name, pos=list(pos[i]))
         # Frictionless spheres feel no torque: three slide joints (no rotation) are enough.
         for axis, a in zip("xyz", np.eye(3)):
             body.add_joint(name=f"{name}_{axis}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(a))
@@ -220,9 +237,9 @@ def add_liquid(
             size=[p.radius, 0, 0],
             density=p.density,
             condim=1,
-            priority=2,  # the spheres' contact settings win over the cup's and the table's
-            contype=LIQUID_BIT,
-            conaffinity=LIQUID_BIT,
+            priority=2,  # the spheres' contact settings win over the table's
+            contype=LIQUID_BIT | (1 << (2 + i)),
+            conaffinity=0,
             solref=list(p.solref),
             solimp=list(p.solimp),
             rgba=[0.2, 0.5, 0.95, 1.0],
@@ -264,15 +281,30 @@ def liquid_body_ids(model: mujoco.MjModel) -> np.ndarray:
     return np.array(ids, dtype=int)
 
 
+def _cone_surfaces(model: mujoco.MjModel, n: int, cup: CupGeometry) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(flat radius, flat height, tan(slope)) (n,) of the spheres' cones, read from the model."""
+    flat, z, tan = np.zeros(n), np.zeros(n), np.zeros(n)
+    for i in range(n):
+        g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"cup_cone{i}_flat")
+        if g < 0:
+            raise ValueError(f"the model has no cone for sphere {i}; build it with add_liquid")
+        flat[i] = model.geom_size[g][0] - 0.0005
+        z[i] = model.geom_pos[g][2] + model.geom_size[g][2]
+        tan[i] = (cup.height - z[i]) / (cup.inner_radius - flat[i])
+    return flat, z, tan
+
+
 def spilled_mask(
     model: mujoco.MjModel, data: mujoco.MjData, params: LiquidParams | None = None, cup: CupGeometry = CUP,
     *, ids: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Per sphere: True when it is outside the cup's inner volume.
+    """Per sphere: True when it has left the cup.
 
-    In the cup frame, a sphere centre is inside when it lies within the inner
-    radius and between the base and the rim, each widened by
-    ``escape_margin`` (``data`` must hold positions, e.g. after ``mj_step``).
+    In the cup frame, a sphere centre is inside when it lies within the cup's
+    inner radius, no more than ``escape_margin`` above the rim, and above its
+    own cone (a sphere in the cup always rests on it; one found below it, e.g.
+    fallen past the outside of the wall, has spilled). ``data`` must hold
+    positions, e.g. after ``mj_step``.
     """
     p = params or LiquidParams()
     ids = liquid_body_ids(model) if ids is None else ids
@@ -282,8 +314,9 @@ def spilled_mask(
     R = data.xmat[cid].reshape(3, 3)
     local = (data.xpos[ids] - data.xpos[cid]) @ R  # R^T (p - c), row-wise
     rho = np.hypot(local[:, 0], local[:, 1])
-    m = p.escape_margin
-    inside = (rho <= cup.inner_radius + m) & (local[:, 2] >= -m) & (local[:, 2] <= cup.height + m)
+    flat, z_flat, tan = _cone_surfaces(model, ids.size, cup)
+    surface = z_flat + np.maximum(0.0, rho - flat) * tan
+    inside = (rho <= cup.inner_radius) & (local[:, 2] >= surface) & (local[:, 2] <= cup.height + p.escape_margin)
     return ~inside
 
 
