@@ -144,7 +144,7 @@ def test_select_n_components_bic():
 def test_params_and_errors():
     m = SEDS(n_components=4, objective="mse", max_iter=7, tol=1e-5, reg=1e-3, random_state=3)
     assert m.get_params() == dict(
-        n_components=4, objective="mse", max_iter=7, tol=1e-5, reg=1e-3, eps=1e-3, init="gmm", random_state=3
+        n_components=4, objective="mse", max_iter=7, tol=1e-5, reg=1e-3, eps=1e-3, init="gmm", n_init=1, random_state=3
     )
     assert clone(m).set_params(n_components=2).n_components == 2
     with pytest.raises(NotFittedError):
@@ -279,3 +279,13 @@ def test_rollout_shapes_and_methods():
     np.testing.assert_allclose(rollout(m, X[0], 0.01, n_steps=20)[-1], fine, rtol=1e-2, atol=1e-2)
     with pytest.raises(ValueError):
         rollout(m, X[0], 0.01)
+
+
+def test_n_init_keeps_the_best_start():
+    X, V = spiral(2, seed=3)
+    one = SEDS(3, objective="mse", max_iter=80, random_state=0).fit(X, V)
+    three = SEDS(3, objective="mse", max_iter=80, n_init=3, random_state=0).fit(X, V)
+    _check_constraints(three)
+    assert three.mse_ <= one.mse_ * (1 + 1e-9)  # the first start is the n_init=1 fit
+    with pytest.raises(ValueError, match="n_init"):
+        SEDS(n_init=0).fit(X, V)

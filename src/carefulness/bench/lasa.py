@@ -23,6 +23,17 @@ Protocol (per shape, per repetition ``r`` with seed ``seed + r``):
   test demonstrations;
 * fit time [s] (wall clock, including K selection) and the chosen K.
 
+Defaults (chosen by leave-one-demo-out cross-validation *among the training
+demonstrations 1-4 only*, all 26 shapes, 4 folds; demos 5-7 were not used):
+``step=10`` (100 samples per demonstration; CV velocity RMSE [mm/s] vs
+``step=5``: likelihood 7.10 vs 7.04, MSE 7.19 vs 8.99; and cheaper).
+Likelihood: ``reg=1e-3`` (CV 7.10 -> 6.98, the best tested; ``n_init=3``
+gave the same 6.98 at three times the cost; ``eps=0.03`` was worse, 7.26).
+MSE: ``n_init=3, max_iter=300`` (CV 7.19 -> 6.86; early stopping regularises
+the MSE fit). On the test demos the MSE choice did *not* transfer (test RMSE
+8.1 with two outlier shapes): the MSE objective is fragile. See
+``DEFAULT_MODEL_KW``; explicit ``model_kw`` override them.
+
 Aggregates are mean and std over all (shape, repetition) rows.
 """
 
@@ -136,6 +147,12 @@ def _shape_row(
     }
 
 
+#: SEDS settings per objective used unless overridden (see the module docstring).
+DEFAULT_MODEL_KW: dict[str, dict[str, Any]] = {
+    "likelihood": {"reg": 1e-3},
+    "mse": {"n_init": 3, "max_iter": 300},
+}
+
 METRICS = ("train_rmse", "test_rmse", "train_edot", "test_edot", "test_dtw", "k", "fit_time_s")
 
 
@@ -146,7 +163,7 @@ def run(
     k: int | str = "bic",
     seed: int = 0,
     *,
-    step: int = 5,
+    step: int = 10,
     bic_step: int = 25,
     k_range: range = range(1, 11),
     **model_kw: Any,
@@ -154,8 +171,10 @@ def run(
     """Run the benchmark; returns ``{"config", "rows", "aggregate", "reference", "total_time_s"}``.
 
     ``aggregate[metric] = {"mean", "std"}`` over all rows; ``rows`` has one
-    dict per (shape, repetition); ``model_kw`` go to ``SEDS``.
+    dict per (shape, repetition); ``model_kw`` go to ``SEDS`` (on top of
+    ``DEFAULT_MODEL_KW[objective]``).
     """
+    model_kw = {**DEFAULT_MODEL_KW.get(objective, {}), **model_kw}
     shapes = list(SHAPES) if shapes is None else list(shapes)
     t0 = time.perf_counter()
     rows = [

@@ -3,7 +3,8 @@
 Public API::
 
     SEDS(n_components=3, objective="likelihood"|"mse", max_iter=1000, tol=1e-7,
-         reg=1e-4, eps=1e-3, init="gmm"|"likelihood", random_state=None)
+         reg=1e-4, eps=1e-3, init="gmm"|"likelihood", n_init=1,
+         random_state=None)
         .fit(X, Xdot) -> self; .predict(X); .velocity(X) -> (n, d); .score(X, Xdot)
         .conditional_logpdf(X, Xdot) -> (n,); .joint_logpdf(X, Xdot) -> (n,)
         .gmr_terms(X) -> (h (n, K), f_k (n, K, d)); .constraint_report()

@@ -319,6 +319,11 @@ class SEDS(RegressorMixin, BaseEstimator):
         Starting point: the GaussianMixture (EM) fit projected onto the
         constraints; or, for ``objective="mse"`` only, the likelihood SEDS
         solution from that start (a two-stage fit; ignored for "likelihood").
+    n_init : int, default 1
+        Number of starts (GaussianMixture initialisations with different seeds
+        drawn from ``random_state``, each followed by the full optimisation);
+        the fit with the lowest final training objective is kept. The first
+        start is the one ``n_init=1`` uses.
     random_state : int, RandomState or None
         Seed of the GaussianMixture (k-means) initialisation.
 
@@ -348,6 +353,7 @@ class SEDS(RegressorMixin, BaseEstimator):
         reg: float = 1e-4,
         eps: float = 1e-3,
         init: str = "gmm",
+        n_init: int = 1,
         random_state: int | np.random.RandomState | None = None,
     ) -> None:
         self.n_components = n_components
@@ -357,6 +363,7 @@ class SEDS(RegressorMixin, BaseEstimator):
         self.reg = reg
         self.eps = eps
         self.init = init
+        self.n_init = n_init
         self.random_state = random_state
 
     # -- scikit-learn plumbing ------------------------------------------------
@@ -377,6 +384,8 @@ class SEDS(RegressorMixin, BaseEstimator):
             raise ValueError(f"n_components must be an int >= 1, got {self.n_components!r}")
         if not (isinstance(self.max_iter, (int, np.integer)) and self.max_iter >= 1):
             raise ValueError(f"max_iter must be an int >= 1, got {self.max_iter!r}")
+        if not (isinstance(self.n_init, (int, np.integer)) and self.n_init >= 1):
+            raise ValueError(f"n_init must be an int >= 1, got {self.n_init!r}")
         for name in ("tol", "reg", "eps"):
             v = getattr(self, name)
             if not (isinstance(v, (float, int, np.floating)) and v > 0):
@@ -416,9 +425,53 @@ class SEDS(RegressorMixin, BaseEstimator):
         Xs, Vs = X / sx, V / sv
         reg, eps = float(self.reg), float(self.eps)
 
-        # initialisation: EM on the joint data, then projection onto the constraints
+        # n_init starts (GaussianMixture seeds drawn from random_state); keep the
+        # lowest final training objective
         rs = check_random_state(self.random_state)
-        seed = int(rs.randint(np.iinfo(np.int32).max))
+        seeds = [int(rs.randint(np.iinfo(np.int32).max)) for _ in range(int(self.n_init))]
+        best = None
+        n_iter = 0
+        for seed in seeds:
+            J, th, lay, nit, ok = self._fit_one(Xs, Vs, K, seed, reg, eps)
+            n_iter += nit
+            if best is None or J < best[0]:
+                best = (J, th, lay, ok)
+        _, theta, lay, success = best
+        with_r = lay.with_r
+        p = _unpack(theta, lay, reg, eps)
+        logpi = p["w"] - logsumexp(p["w"])
+        priors = np.exp(logpi)
+        Lx, A = p["Lx"], p["A"]
+        Sx = Lx @ np.swapaxes(Lx, -1, -2)
+        if with_r:
+            Q = p["R"] @ np.swapaxes(p["R"], -1, -2)
+        else:
+            lx, _, _ = _gauss(Xs[:, None, :] - p["mu"][None], Lx)
+            a = logpi[None] + lx
+            h = np.exp(a - logsumexp(a, axis=1, keepdims=True))
+            Q = _residual_cov(Xs, Vs, A, h, reg)
+
+        # back to original units (scalar rescaling keeps every constraint)
+        A_o = (sv / sx) * A
+        mu_o = sx * p["mu"]
+        Sx_o = (sx * sx) * Sx
+        Q_o = (sv * sv) * Q
+        self._set_params_from(priors, mu_o, Sx_o, A_o, Q_o)
+        self.n_samples_ = int(n)
+        self.n_iter_ = int(n_iter)
+        self.converged_ = bool(success)
+        self.loglik_ = float(np.mean(self.joint_logpdf(X, V)))
+        self.mse_ = float(np.mean((self._velocity(X) - V) ** 2))
+        self.bic_ = float(-2.0 * self.loglik_ * n + self.n_parameters() * np.log(n))
+        self.fit_time_ = time.perf_counter() - t0
+        return self
+
+    def _fit_one(self, Xs, Vs, K: int, seed: int, reg: float, eps: float):
+        """One start: EM on the joint data, projection onto the constraints, L-BFGS.
+
+        Returns ``(objective value, theta, layout, L-BFGS iterations, converged)``.
+        """
+        d = Xs.shape[1]
         Z = np.hstack([Xs, Vs])
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
@@ -441,7 +494,8 @@ class SEDS(RegressorMixin, BaseEstimator):
         with_r = self.objective == "likelihood"
         opts = {"maxiter": int(self.max_iter), "ftol": float(self.tol), "gtol": float(self.tol)}
         n_iter = 0
-        if self.objective == "mse" and self.init == "likelihood":
+        two_stage = self.objective == "mse" and self.init == "likelihood"
+        if two_stage:
             # two stages: the likelihood solution is the starting point of the MSE fit
             lay_l = _Layout(K, d, True)
             th_l = _pack(w0, mu0, Lx0, B0, S0, cholesky_pd(Q0), reg)
@@ -451,10 +505,9 @@ class SEDS(RegressorMixin, BaseEstimator):
                 th_l = r_l.x
             n_iter += int(r_l.nit)
             theta0 = th_l[: _Layout(K, d, False).size]
-        lay = _Layout(K, d, with_r)
-        if not (self.objective == "mse" and self.init == "likelihood"):
+        else:
             theta0 = _pack(w0, mu0, Lx0, B0, S0, cholesky_pd(Q0) if with_r else None, reg)
-
+        lay = _Layout(K, d, with_r)
         res = minimize(
             _objective,
             theta0,
@@ -463,34 +516,10 @@ class SEDS(RegressorMixin, BaseEstimator):
             method="L-BFGS-B",
             options=opts,
         )
-        theta = res.x if np.all(np.isfinite(res.x)) else theta0
-        p = _unpack(theta, lay, reg, eps)
-        logpi = p["w"] - logsumexp(p["w"])
-        priors = np.exp(logpi)
-        Lx, A = p["Lx"], p["A"]
-        Sx = Lx @ np.swapaxes(Lx, -1, -2)
-        if with_r:
-            Q = p["R"] @ np.swapaxes(p["R"], -1, -2)
-        else:
-            lx, _, _ = _gauss(Xs[:, None, :] - p["mu"][None], Lx)
-            a = logpi[None] + lx
-            h = np.exp(a - logsumexp(a, axis=1, keepdims=True))
-            Q = _residual_cov(Xs, Vs, A, h, reg)
-
-        # back to original units (scalar rescaling keeps every constraint)
-        A_o = (sv / sx) * A
-        mu_o = sx * p["mu"]
-        Sx_o = (sx * sx) * Sx
-        Q_o = (sv * sv) * Q
-        self._set_params_from(priors, mu_o, Sx_o, A_o, Q_o)
-        self.n_samples_ = int(n)
-        self.n_iter_ = n_iter + int(res.nit)
-        self.converged_ = bool(res.success)
-        self.loglik_ = float(np.mean(self.joint_logpdf(X, V)))
-        self.mse_ = float(np.mean((self._velocity(X) - V) ** 2))
-        self.bic_ = float(-2.0 * self.loglik_ * n + self.n_parameters() * np.log(n))
-        self.fit_time_ = time.perf_counter() - t0
-        return self
+        if np.all(np.isfinite(res.x)) and np.isfinite(res.fun):
+            return float(res.fun), res.x, lay, n_iter + int(res.nit), bool(res.success)
+        J0 = _objective(theta0, lay, Xs, Vs, self.objective, reg, eps)[0]
+        return float(J0) if np.isfinite(J0) else np.inf, theta0, lay, n_iter + int(res.nit), False
 
     def _set_params_from(self, priors, mu_x, Sx, A, Q) -> None:
         """Assemble the joint mixture attributes from the constrained blocks (original units)."""
