@@ -125,8 +125,9 @@ def test_accepted_files_have_mcap_with_identity(run, cfg) -> None:
         for r in run["ingest"][p]:
             if r.status != "accepted":
                 continue
-            out = Path(r.output)
-            assert out == run["res"] / "mcap" / p / r.object / r.condition / f"{r.trial}.mcap"
+            assert not Path(r.output).is_absolute()  # relative to the manifest's folder
+            out = (run["res"] / "ingest" / r.output).resolve()
+            assert out == (run["res"] / "mcap" / p / r.object / r.condition / f"{r.trial}.mcap").resolve()
             assert out.is_file() and r.reason == ""
             n += 1
     assert n == 20 + 30 + 1 - len(truth_rejects(PARTICIPANTS))
@@ -157,14 +158,14 @@ def test_task_from_participants_tsv(tmp_path: Path, cfg) -> None:
     logs = _one_p07_file(tmp_path, "no")
     rows = ingest_participant(logs, "p07", cfg, tmp_path / "mcap", tmp_path / "m.tsv")
     assert [r.status for r in rows] == ["accepted"]
-    tr = mcaplog.read_trial(rows[0].output)
+    tr = mcaplog.read_trial(tmp_path / rows[0].output)
     assert tr.task == "pick-place" and tr.body == "cup" and tr.synthetic is False
 
 
 def test_synthetic_from_participants_tsv(tmp_path: Path, cfg) -> None:
     logs = _one_p07_file(tmp_path, "yes")
     rows = ingest_participant(logs, "p07", cfg, tmp_path / "mcap", tmp_path / "m.tsv")
-    assert mcaplog.read_trial(rows[0].output).synthetic is True
+    assert mcaplog.read_trial(tmp_path / rows[0].output).synthetic is True
 
 
 def test_strict_mode_raises_naming_the_file(tmp_path: Path, cfg) -> None:

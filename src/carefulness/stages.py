@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import io as _io
+import os
 import sys
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,7 +29,7 @@ MANIFEST_COLUMNS = (
     "stage",
     "status",
     "reason",
-    "output",
+    "output",  # the stage's output file, relative to the manifest's folder
 )
 
 
@@ -160,7 +161,9 @@ def ingest_participant(
             base.status, base.reason = "rejected", reason
             rows.append(base)
             continue
-        base.output = out.as_posix()
+        # Relative to the manifest's folder, so the manifest does not depend on
+        # where the results folder is.
+        base.output = Path(os.path.relpath(out, Path(manifest).parent)).as_posix()
         rows.append(base)
     write_tsv(manifest, rows)
     return rows
@@ -191,7 +194,7 @@ def kinematics_participant(
     for r in read_tsv(manifest):
         if r.status != "accepted":
             continue
-        trial = mcaplog.read_trial(r.output)
+        trial = mcaplog.read_trial(Path(manifest).parent / r.output)
         if trial.task not in params_by_task:
             params_by_task[trial.task] = KinematicsParams.from_config(cfg, trial.task)
         row = ManifestRow(r.participant, r.object, r.condition, r.trial, r.source, "kinematics", "accepted", "", "")
@@ -701,7 +704,8 @@ def robot_participant(
         summary = res.summary()
         # Progress, to the job's log: this is the workflow's longest step.
         print(f"robot {i}/{len(files)} {p}/{o}/{c}/{t}: {mode}, spilled {res.spilled_fraction:.2f}, "
-              f"{res.wall_time_s:.2f} s", file=sys.stderr, flush=True)
+              f"QP median {res.qp_median_us:.0f} us, p99 {res.qp_p99_us:.0f} us, {res.wall_time_s:.2f} s",
+              file=sys.stderr, flush=True)
         rows.append(
             {
                 "participant": p, "object": o, "condition": c, "trial": t, "task": task,
@@ -720,7 +724,9 @@ def robot_participant(
     return len(rows)
 
 
-#: Per-trial robot outcomes kept in results/robot/<participant>.parquet.
+#: Per-trial robot outcomes kept in results/robot/<participant>.parquet: only
+#: reproducible figures (QP timings are wall-clock; they go to the job's log and
+#: to ``carefulness bench controller`` / ``bench replay``).
 ROBOT_OUTCOME_FIELDS = (
     "completion_time_s",
     "spilled_fraction",
@@ -732,10 +738,8 @@ ROBOT_OUTCOME_FIELDS = (
     "cup_error_m",
     "cup_final_tilt_deg",
     "placed",
-    "qp_median_us",
-    "qp_p99_us",
-    "control_median_us",
-    "control_p99_us",
+    "qp_iterations_mean",
+    "qp_iterations_max",
     "n_fallbacks",
     "torque_violations",
 )

@@ -124,7 +124,9 @@ class PickPlaceResult:
     ``peak_cup_acc_m_s2``: the largest cup acceleration while carried (from
     velocity differences over ``record_every`` steps); ``spilled_fraction``,
     ``n_spilled``, ``n_spheres``: the liquid proxy; ``qp_median_us`` /
-    ``qp_p99_us``: QP time per control step, ``control_median_us`` /
+    ``qp_p99_us``: QP time per control step (wall clock, so not
+    reproducible), ``qp_iterations_mean`` / ``qp_iterations_max``: ProxSuite
+    iterations per step (reproducible), ``control_median_us`` /
     ``control_p99_us``: whole control step (Pinocchio + QP);
     ``n_fallbacks``; ``torque_violations``: steps with a commanded
     ``|tau| > tau_max`` (0 by construction); ``wall_time_s``: wall-clock time
@@ -148,6 +150,8 @@ class PickPlaceResult:
     n_spheres: int
     qp_median_us: float
     qp_p99_us: float
+    qp_iterations_mean: float
+    qp_iterations_max: int
     control_median_us: float
     control_p99_us: float
     n_fallbacks: int
@@ -343,6 +347,7 @@ def simulate_pick_place(
     rot = traj.rot
     zero3 = np.zeros(3)
     qp_us = np.zeros(n)
+    qp_iter = np.zeros(n, dtype=np.int64)
     ctrl_us = np.zeros(n)
     phys_us = np.zeros(n)
     taus = np.zeros((n, 7))
@@ -369,6 +374,7 @@ def simulate_pick_place(
         ctrl_us[k] = t1 - t0
         phys_us[k] = t2 - t1
         qp_us[k] = out.solve_time_us
+        qp_iter[k] = out.iterations
         taus[k] = tau
         if k % record_every == 0:
             t = k * dt
@@ -435,6 +441,8 @@ def simulate_pick_place(
         qp_p99_us=float(np.percentile(qp_us, 99)),
         control_median_us=float(np.median(ctrl_us)),
         control_p99_us=float(np.percentile(ctrl_us, 99)),
+        qp_iterations_mean=float(qp_iter.mean()) if n else 0.0,
+        qp_iterations_max=int(qp_iter.max()) if n else 0,
         n_fallbacks=ctrl.n_fallbacks,
         torque_violations=violations,
         n_steps=n,
