@@ -380,3 +380,28 @@ def test_fig7_renders_offscreen(tmp_path):
     assert img.ndim == 3 and img.shape[0] > 200
     assert float(np.std(img[..., :3])) > 0.05  # a scene, not a blank frame
     assert (tmp_path / "a.png").read_bytes() == (tmp_path / "b.png").read_bytes()
+
+
+def test_calibration_and_decision_tables():
+    import polars as pl
+
+    from carefulness import report
+    from carefulness.stages import prediction_schema
+
+    rows = []
+    for i, (true, p, step) in enumerate([("careful", 0.9, 0), ("careful", 0.6, 10), ("not_careful", 0.2, 0),
+                                          ("not_careful", 0.7, 30)]):
+        rows.append({"participant": "p01", "object": "red-cup", "condition": "full" if true == "careful" else "empty",
+                     "trial": str(i), "task": "handover", "synthetic": False, "split": "train", "true_label": true,
+                     "classifier": "llr", "predicted_label": "careful" if p > 0.5 else "not_careful",
+                     "decision_step": step, "decision_time_s": step / 120, "p_careful": p, "committed": True,
+                     "n_steps": 120, "duration_s": 1.0})
+    pred = pl.DataFrame(rows, schema=prediction_schema())
+    scores, rel = report.calibration_table(pred)
+    expected = ((0.9 - 1) ** 2 + (0.6 - 1) ** 2 + 0.2**2 + 0.7**2) / 4
+    assert abs(scores["brier"][0] - round(expected, 4)) < 1e-9
+    assert scores["mean_p_careful_when_full"][0] == 0.75
+    assert rel["n"].sum() == 4
+    dec = report.decision_table(pred)
+    assert dec["frac_decided_at_first_step"][0] == 0.5
+    assert dec["decision_step_median"][0] == 5.0

@@ -447,6 +447,7 @@ def summary_markdown(
     anticipation_: Any,
     models: dict[str, Any],
     decisions: Any,
+    calibration: Any = None,
 ) -> str:
     """Every headline number of the paper beside ours, and which data they came from."""
     import polars as pl
@@ -487,6 +488,15 @@ def summary_markdown(
           "| classifier | median decision step | median decision time [s] |", "|---|---|---|"]
     for r in decisions.iter_rows(named=True):
         L.append(f"| {CLASSIFIER_NAMES[r['classifier']]} | {r['median_step']:.0f} | {r['median_time_s']:.3f} |")
+    if calibration is not None and calibration.height:
+        L += ["", "## Calibration: Brier score of the final P(careful) (lower is better)", "",
+              "| classifier | training | test | pick and place |", "|---|---|---|---|"]
+        for clf, name in CLASSIFIER_NAMES.items():
+            cells = []
+            for split in SPLIT_NAMES:
+                d = calibration.filter((pl.col("classifier") == clf) & (pl.col("split") == split))
+                cells.append(f"{d['brier'][0]:.3f}" if d.height else "n/a")
+            L.append(f"| {name} | " + " | ".join(cells) + " |")
     if anticipation_.height:
         L += ["", "## Anticipation (test set): accuracy from the motion observed so far", "",
               "| t [s] | " + " | ".join(CLASSIFIER_NAMES) + " |", "|---|" + "---|" * len(CLASSIFIER_NAMES)]
@@ -500,3 +510,56 @@ def summary_markdown(
             L.append(f"| {r['condition']} | {r['mode'].replace('_', ' ')} | {r['n_trials']} | "
                      f"{r['mean_spilled_fraction']:.3f} | {r['mean_completion_time_s']:.2f} | {r['torque_violations']} |")
     return "\n".join(L) + "\n"
+
+
+def calibration_table(pred: Any, n_bins: int = 5) -> tuple[Any, Any]:
+    """Brier score of the final P(careful) per classifier and split, and a reliability table.
+
+    For the paper's classifier the "probability" is its final belief b_careful.
+    Returns (scores, reliability) polars frames.
+    """
+    import polars as pl
+
+    from carefulness.belief import brier_score, reliability_table
+
+    scores, rel = [], []
+    for clf in CLASSIFIER_NAMES:
+        for split in SPLIT_NAMES:
+            d = pred.filter((pl.col("classifier") == clf) & (pl.col("split") == split)
+                            & pl.col("true_label").is_in(list(LABELS)))
+            if d.height == 0:
+                continue
+            p = d["p_careful"].to_numpy()
+            y = d["true_label"].to_list()
+            scores.append({"classifier": clf, "split": split, "n_trials": d.height,
+                           "brier": round(brier_score(p, y), 4),
+                           "mean_p_careful_when_full": round(float(p[np.array(y) == "careful"].mean()), 4)
+                           if "careful" in y else None,
+                           "mean_p_careful_when_empty": round(float(p[np.array(y) == "not_careful"].mean()), 4)
+                           if "not_careful" in y else None})
+            for row in reliability_table(p, y, n_bins=n_bins):
+                rel.append({"classifier": clf, "split": split,
+                            **{k: (round(float(v), 4) if isinstance(v, float) and np.isfinite(v) else
+                                   (None if isinstance(v, float) else v)) for k, v in row.items()}})
+    return pl.DataFrame(scores), pl.DataFrame(rel)
+
+
+def decision_table(pred: Any) -> Any:
+    """How early each classifier commits: decision step and time quantiles per classifier and split."""
+    import polars as pl
+
+    d = pred.filter(pl.col("true_label").is_in(list(LABELS)))
+    return (
+        d.group_by(["classifier", "split"])
+        .agg(
+            pl.len().alias("n_trials"),
+            (pl.col("decision_step") == 0).mean().round(4).alias("frac_decided_at_first_step"),
+            (pl.col("decision_step") < 5).mean().round(4).alias("frac_decided_within_5_steps"),
+            pl.col("decision_step").quantile(0.25, "nearest").alias("decision_step_p25"),
+            pl.col("decision_step").median().alias("decision_step_median"),
+            pl.col("decision_step").quantile(0.75, "nearest").alias("decision_step_p75"),
+            pl.col("decision_time_s").median().round(4).alias("decision_time_median_s"),
+            (pl.col("decision_time_s") / pl.col("duration_s")).median().round(4).alias("decision_at_fraction_of_motion"),
+        )
+        .sort(["classifier", "split"])
+    )

@@ -566,6 +566,10 @@ def classifier_report(predictions: list[Path], replay_dirs: list[Path], out_dir:
     curve = report.anticipation(replays, pred)
     report.write_csv(curve, out_dir / "anticipation.csv")
     report.anticipation_figure(curve, out_dir / "figures" / "anticipation", synthetic)
+    scores, reliability = report.calibration_table(pred)
+    report.write_csv(scores, out_dir / "calibration.csv")
+    report.write_csv(reliability, out_dir / "reliability.csv")
+    report.write_csv(report.decision_table(pred), out_dir / "decisions.csv")
     report.write_csv(report.group_table(pred, "participant"), out_dir / "by_participant.csv")
     report.write_csv(report.group_table(pred, "object"), out_dir / "by_object.csv")
     return {"n_trials": pred.height // 3, "synthetic": synthetic}
@@ -813,6 +817,7 @@ def summary(results: Path, logs: str, out: Path) -> None:
         anticipation_=pl.read_csv(rep / "anticipation.csv"),
         models=models,
         decisions=decisions,
+        calibration=pl.read_csv(rep / "calibration.csv"),
     )
     report.write_text(out, text)
 

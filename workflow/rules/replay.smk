@@ -74,6 +74,9 @@ rule report_classifiers:
         anticipation=report(f"{RESULTS}/report/anticipation.csv", caption="../report/anticipation.rst", category="Tables"),
         anticipation_png=report(f"{RESULTS}/report/figures/anticipation.png", caption="../report/anticipation.rst", category="Figures"),
         anticipation_svg=f"{RESULTS}/report/figures/anticipation.svg",
+        calibration=report(f"{RESULTS}/report/calibration.csv", caption="../report/calibration.rst", category="Tables"),
+        reliability=f"{RESULTS}/report/reliability.csv",
+        decisions=report(f"{RESULTS}/report/decisions.csv", caption="../report/decisions.rst", category="Tables"),
         by_participant=report(f"{RESULTS}/report/by_participant.csv", caption="../report/groups.rst", category="Tables"),
         by_object=report(f"{RESULTS}/report/by_object.csv", caption="../report/groups.rst", category="Tables"),
     params:

@@ -53,6 +53,7 @@ rule summary:
         predictions=f"{RESULTS}/report/predictions.csv",
         confusion=f"{RESULTS}/report/confusion.csv",
         anticipation=f"{RESULTS}/report/anticipation.csv",
+        calibration=f"{RESULTS}/report/calibration.csv",
         fig2=f"{RESULTS}/report/fig2_duration_speed.csv",
         table1=f"{RESULTS}/report/table1.csv",
         outcomes=f"{RESULTS}/report/outcomes.csv",
