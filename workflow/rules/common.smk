@@ -14,6 +14,26 @@ PARTICIPANTS_TSV = LOGS / "participants.tsv"
 ENV = "../envs/carefulness.yaml"
 
 
+def _code_version():
+    """SHA-256 of the package's source: a rule param, so changing the code reruns the jobs.
+
+    Snakemake tracks a rule's own code, not the library its shell command
+    calls; without this, results made by older code would look up to date.
+    """
+    import hashlib
+
+    h = hashlib.sha256()
+    src = Path(workflow.basedir) / "src" / "carefulness"
+    for f in sorted(src.rglob("*")):
+        if f.is_file() and f.suffix in (".py", ".yaml") and "__pycache__" not in f.parts:
+            h.update(f.relative_to(src).as_posix().encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+CODE_VERSION = _code_version()
+
+
 def _read_participants():
     """logs/participants.tsv, validated; every folder has a row and every row a folder."""
     if not PARTICIPANTS_TSV.is_file():

@@ -9,6 +9,7 @@ rule ingest:
         mcap=directory(f"{RESULTS}/mcap/{{participant}}"),
         manifest=f"{RESULTS}/ingest/{{participant}}.tsv",
     params:
+        code=CODE_VERSION,
         logs=LOGS,
         task=lambda w: task_of(w.participant),
         synthetic=lambda w: synthetic_flag(w.participant),

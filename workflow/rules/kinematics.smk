@@ -10,6 +10,7 @@ rule kinematics:
         summary=f"{RESULTS}/kinematics/{{participant}}.summary.parquet",
         manifest=f"{RESULTS}/kinematics/{{participant}}.tsv",
     params:
+        code=CODE_VERSION,
         settings=settings("tasks", "ingest", "kinematics", "strict"),
     conda:
         ENV
@@ -36,6 +37,7 @@ rule trials:
             category="Ingest",
         ),
     params:
+        code=CODE_VERSION,
         inputs=lambda w, input: repeat_option("--steps", input.steps)
         + " "
         + repeat_option("--summary", input.summary)

@@ -9,6 +9,7 @@ rule fit:
         not_careful=f"{RESULTS}/models/not_careful.json",
         careful=f"{RESULTS}/models/careful.json",
     params:
+        code=CODE_VERSION,
         out_dir=parent_of("careful"),
         settings=settings("split", "models", "seed"),
     conda:
@@ -29,6 +30,7 @@ rule fig2:
         svg=f"{RESULTS}/report/figures/fig2_duration_speed.svg",
         table=report(f"{RESULTS}/report/fig2_duration_speed.csv", caption="../report/fig2.rst", category="Tables"),
     params:
+        code=CODE_VERSION,
         stem=stem_of("png"),
         settings=settings("split"),
     conda:
@@ -50,6 +52,7 @@ rule fig4:
         png=report(f"{RESULTS}/report/figures/fig4_models.png", caption="../report/fig4.rst", category="Figures"),
         svg=f"{RESULTS}/report/figures/fig4_models.svg",
     params:
+        code=CODE_VERSION,
         stem=stem_of("png"),
         models=parent_of("careful"),
         settings=settings("split"),
@@ -68,6 +71,7 @@ rule model_selection:
     output:
         table=report(f"{RESULTS}/report/model_selection.csv", caption="../report/model_selection.rst", category="Tables"),
     params:
+        code=CODE_VERSION,
         settings=settings("models", "seed"),
     conda:
         ENV

@@ -10,6 +10,7 @@ rule train_set:
     output:
         train=f"{RESULTS}/train.parquet",
     params:
+        code=CODE_VERSION,
         settings=settings("split"),
     conda:
         ENV
@@ -29,6 +30,7 @@ rule replay:
         replay=directory(f"{RESULTS}/replay/{{participant}}"),
         predictions=f"{RESULTS}/predictions/{{participant}}.parquet",
     params:
+        code=CODE_VERSION,
         models=parent_of("careful"),
         settings=settings("split", "classifier"),
     conda:
@@ -49,6 +51,7 @@ rule robot:
         rrd=directory(f"{RESULTS}/rrd/{{participant}}"),
         outcomes=f"{RESULTS}/robot/{{participant}}.parquet",
     params:
+        code=CODE_VERSION,
         settings=settings("robot"),
     conda:
         ENV
@@ -80,6 +83,7 @@ rule report_classifiers:
         by_participant=report(f"{RESULTS}/report/by_participant.csv", caption="../report/groups.rst", category="Tables"),
         by_object=report(f"{RESULTS}/report/by_object.csv", caption="../report/groups.rst", category="Tables"),
     params:
+        code=CODE_VERSION,
         inputs=lambda w, input: repeat_option("--predictions", input.predictions)
         + " "
         + repeat_option("--replay", input.replay),
@@ -100,6 +104,7 @@ rule sweep:
     output:
         sweep=report(f"{RESULTS}/report/classifier_sweep.csv", caption="../report/sweep.rst", category="Tables"),
     params:
+        code=CODE_VERSION,
         models=parent_of("careful"),
         settings=settings("split", "classifier"),
     conda:

@@ -6,6 +6,7 @@ rule rulegraph:
     output:
         dot=f"{RESULTS}/report/rulegraph.dot",
     params:
+        code=CODE_VERSION,
         snakefile=workflow.main_snakefile,
         logs=LOGS,
         results=results_of,
@@ -34,6 +35,7 @@ rule report_robot:
         fig3_svg=f"{RESULTS}/report/figures/fig3_pipeline.svg",
         fig7=report(f"{RESULTS}/report/figures/fig7_setup.png", caption="../report/fig7.rst", category="Figures"),
     params:
+        code=CODE_VERSION,
         inputs=lambda w, input: repeat_option("--predictions", input.predictions)
         + " "
         + repeat_option("--outcomes", input.outcomes),
@@ -63,6 +65,7 @@ rule summary:
     output:
         summary=report(f"{RESULTS}/report/summary.md", caption="../report/summary.rst", category="Summary"),
     params:
+        code=CODE_VERSION,
         logs=LOGS,
         results=results_of,
     conda:
