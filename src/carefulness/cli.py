@@ -70,6 +70,7 @@ def ingest(
     from carefulness.io import read_trial
     from carefulness.io.errors import LogFormatError
     from carefulness.io.layout import identity_from_path
+    from carefulness.stages import reader_limits
     from carefulness.trial import CONDITION_LABELS, TrialId
 
     cfg = _cfg(config, settings)
@@ -95,9 +96,7 @@ def ingest(
             body=body,
             identity=ident,
             task=task,
-            max_gap_s=float(get(cfg, "ingest.max_gap_s")),
-            min_samples=int(get(cfg, "ingest.min_samples")),
-            max_file_mb=float(get(cfg, "ingest.max_file_mb")),
+            **reader_limits(cfg),
         )
     except (LogFormatError, ConfigError) as exc:
         _fail(str(exc))

@@ -74,6 +74,15 @@ def read_tsv(path: str | Path) -> list[ManifestRow]:
         return [ManifestRow(*row) for row in r]
 
 
+def reader_limits(cfg: dict[str, Any]) -> dict[str, Any]:
+    """The readers' validation bounds from the config's ``ingest`` section (keyword arguments of read_trial)."""
+    return {
+        "max_gap_s": float(get(cfg, "ingest.max_gap_s")),
+        "min_samples": int(get(cfg, "ingest.min_samples")),
+        "max_file_mb": float(get(cfg, "ingest.max_file_mb")),
+    }
+
+
 def participant_row(logs_root: Path, participant: str) -> dict[str, str]:
     """The participant's row of ``<logs>/participants.tsv``."""
     from carefulness.io.layout import read_participants
@@ -138,9 +147,7 @@ def ingest_participant(
                 identity=ident,
                 task=task,
                 synthetic=synthetic,
-                max_gap_s=float(get(cfg, "ingest.max_gap_s")),
-                min_samples=int(get(cfg, "ingest.min_samples")),
-                max_file_mb=float(get(cfg, "ingest.max_file_mb")),
+                **reader_limits(cfg),
             )
         except LogFormatError as err:
             if strict:
