@@ -140,6 +140,8 @@ def fig5(replays: dict[tuple[str, str, str, str], Any], pred: Any, stem: str | P
         (r["participant"], r["object"], r["condition"], r["trial"]): r for r in pp.iter_rows(named=True)
     }
     n_wrong = {s: 0 for s in splits}
+    dev = max([float(np.nanmax(np.abs(g["b_careful"].to_numpy() - 0.5))) for g in replays.values()] or [0.5])
+    half = min(0.52, max(0.02, 1.1 * dev))  # zoom on the beliefs' range: Eq. 3 may stay near 0.5
     for key in sorted(replays):
         r = info.get(key)
         if r is None or r["true_label"] not in LABELS:
@@ -159,7 +161,7 @@ def fig5(replays: dict[tuple[str, str, str, str], Any], pred: Any, stem: str | P
         for j, label in enumerate(LABELS):
             ax = axes[i, j]
             ax.axhline(0.5, color="0.6", lw=0.5, ls=":")
-            ax.set_ylim(-0.03, 1.03)
+            ax.set_ylim(0.5 - half, 0.5 + half)
             if i == 0:
                 ax.set_title(f"true: {NAMES[label]}", fontsize=9)
             if j == 0:
@@ -168,7 +170,8 @@ def fig5(replays: dict[tuple[str, str, str, str], Any], pred: Any, stem: str | P
                 ax.set_xlabel("time from motion onset [s]")
         axes[i, 1].text(0.98, 0.04, f"misclassified: {n_wrong[split]} (red)", transform=axes[i, 1].transAxes,
                         ha="right", fontsize=7, color="#d62728")
-    fig.suptitle("Fig. 5: belief in 'careful' over time, every trial (paper Eq. 3)", fontsize=9)
+    fig.suptitle("Fig. 5: belief in 'careful' over time, every trial (paper Eq. 3); "
+                 f"y axis 0.5 ± {half:.2f}", fontsize=9)
     fig.tight_layout()
     mark_synthetic(fig, synthetic)
     save(fig, stem)
