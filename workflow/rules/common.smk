@@ -25,8 +25,12 @@ def _code_version():
     h = hashlib.sha256()
     src = Path(workflow.basedir) / "src" / "carefulness"
     for f in sorted(src.rglob("*")):
+        rel = f.relative_to(src)
+        # The benchmarks and the cohort generator are not part of any job.
+        if rel.parts[0] == "bench" or rel.name == "synth.py":
+            continue
         if f.is_file() and f.suffix in (".py", ".yaml") and "__pycache__" not in f.parts:
-            h.update(f.relative_to(src).as_posix().encode())
+            h.update(rel.as_posix().encode())
             h.update(f.read_bytes())
     return h.hexdigest()[:16]
 
