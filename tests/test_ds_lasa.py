@@ -67,3 +67,26 @@ def test_run_one_shape():
     assert res["aggregate"]["test_rmse"]["mean"] == row["test_rmse"]
     assert res["reference"]["test_rmse"] == (6.34, 6.71)
     assert "Line" in bench.format_table(res)
+
+
+def test_select_n_components_cv_one_shape():
+    train = load_shape("Line")[:4]
+    kw = dict(step=50, random_state=0, reg=1e-3, max_iter=40)
+    k, table = bench.select_n_components_cv(train, range(2, 4), "likelihood", **kw)
+    assert k in (2, 3)
+    assert [r["k"] for r in table] == [2, 3]
+    for r in table:
+        assert len(r["fold_rmse"]) == 4 and np.isfinite(r["cv_rmse"]) and r["cv_rmse"] > 0
+    assert k == min(table, key=lambda r: (r["cv_rmse"], r["k"]))["k"]
+    k2, table2 = bench.select_n_components_cv(train, range(2, 4), "likelihood", **kw)
+    assert k2 == k and [r["cv_rmse"] for r in table2] == [r["cv_rmse"] for r in table]
+
+
+def test_run_one_shape_k_cv():
+    res = bench.run(
+        ["Line"], objective="likelihood", k="cv", step=50, cv_step=50, cv_k_range=range(2, 4),
+        cv_kw={"max_iter": 30}, max_iter=60,
+    )  # fmt: skip
+    (row,) = res["rows"]
+    assert row["k"] in (2, 3) and np.isfinite(row["test_rmse"])
+    assert res["config"]["k"] == "cv" and res["config"]["cv_k_range"] == [2, 4]

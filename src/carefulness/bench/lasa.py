@@ -6,8 +6,12 @@ Protocol (per shape, per repetition ``r`` with seed ``seed + r``):
 * the model is fitted on the training demonstrations subsampled every
   ``step`` samples (the original toolbox also subsamples); K chosen by BIC
   (``k="bic"``: BIC of a full-covariance GaussianMixture on the rescaled joint
-  data, ``k_range``, on the demonstrations subsampled every ``bic_step``) or
-  fixed (``k=int``);
+  data, ``k_range``, on the demonstrations subsampled every ``bic_step``), by
+  cross-validation (``k="cv"``: ``select_n_components_cv``, leave one of the
+  4 *training* demonstrations out, fit on the other 3 subsampled every
+  ``cv_step``, velocity RMSE on the held-out one, mean over the 4 folds,
+  ``cv_k_range``; the CV fits use ``CV_MODEL_KW`` on top of the model
+  settings, i.e. truncated at ``max_iter=150``) or fixed (``k=int``);
 * **velocity RMSE** [mm/s]: for each dimension, sqrt of the mean squared error
   of the predicted velocity at *all* the demonstration positions, then the
   mean over the 2 dimensions;
@@ -34,18 +38,30 @@ the MSE fit). On the test demos the MSE choice did *not* transfer (test RMSE
 8.1 with two outlier shapes): the MSE objective is fragile. See
 ``DEFAULT_MODEL_KW``; explicit ``model_kw`` override them.
 
-Aggregates are mean and std over all (shape, repetition) rows.
+K by CV vs BIC (likelihood objective, defaults above, all 26 shapes, 1
+repetition; ``k="cv"`` with ``cv_step=25``, ``cv_k_range=range(2, 10)``,
+``max_iter=150`` for the CV fits; the test demos were not used by the choice):
+test RMSE 6.51 +- 2.2 vs 6.53 +- 2.2 mm/s, test edot 0.0915 vs 0.0910, test
+DTW 5.60 vs 6.31 mm, K 7.27 +- 1.8 vs 7.15 +- 1.3; train RMSE 5.62 vs 5.60.
+``cv_step=50`` gave test RMSE 6.45 but test edot 0.095 (worse). CV costs ~2.3 s
+per shape (32 fits) against ~0.9 s for the final fit: about 80 core-seconds of
+fitting for the 26 shapes, i.e. ~40 s with ``n_jobs=2`` on an idle machine (70
+s measured on a loaded one). Since it does not improve test RMSE beyond noise
+and costs edot, ``k="bic"`` stays the default; ``k="cv"`` is an option.
+
+Aggregates are mean and std over all (shape, repetition) rows. ``n_jobs > 1``
+runs the (shape, repetition) rows in parallel processes (joblib; same rows).
 """
 
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import Any, Iterable
 
 import numpy as np
 from numpy.typing import NDArray
 
-from ..ds.lasa import SHAPES, load_shape
+from ..ds.lasa import SHAPES, Demo, load_shape
 from ..ds.rollout import rollout
 from ..ds.seds import SEDS, select_n_components_bic
 
@@ -108,8 +124,58 @@ def edot(pred: NDArray[np.float64], true: NDArray[np.float64]) -> float:
     return float(np.mean(1.0 - cos))
 
 
+def select_n_components_cv(
+    train: list[Demo],
+    k_range: Iterable[int],
+    objective: str = "likelihood",
+    *,
+    step: int = 20,
+    random_state: int | None = 0,
+    **model_kw: Any,
+) -> tuple[int, list[dict[str, float]]]:
+    """Pick K by leave-one-demonstration-out cross-validation over ``train`` only.
+
+    For each K in ``k_range`` and each demonstration ``i``: fit ``SEDS`` on the
+    other demonstrations (subsampled every ``step`` samples) and score the
+    velocity RMSE (``velocity_rmse``) on all samples of demonstration ``i``.
+    Returns ``(best_k, table)``; ``table`` has one row ``{"k", "cv_rmse",
+    "fold_rmse"}`` per K; the best K has the lowest mean fold RMSE (ties: the
+    smaller K). Deterministic for an integer ``random_state``.
+    """
+    if len(train) < 2:
+        raise ValueError("cross-validation needs at least 2 demonstrations")
+    table: list[dict[str, Any]] = []
+    for kk in k_range:
+        kk = int(kk)
+        folds = []
+        for i, held in enumerate(train):
+            rest = [d for j, d in enumerate(train) if j != i]
+            X = np.vstack([d.pos[::step] for d in rest])
+            V = np.vstack([d.vel[::step] for d in rest])
+            if len(X) < max(2, kk):
+                break
+            m = SEDS(n_components=kk, objective=objective, random_state=random_state, **model_kw).fit(X, V)
+            folds.append(velocity_rmse(m.velocity(held.pos), held.vel))
+        else:
+            table.append({"k": kk, "cv_rmse": float(np.mean(folds)), "fold_rmse": folds})
+    if not table:
+        raise ValueError("no admissible K in k_range")
+    best = min(table, key=lambda r: (r["cv_rmse"], r["k"]))
+    return int(best["k"]), table
+
+
 def _shape_row(
-    name: str, objective: str, k: int | str, seed: int, step: int, bic_step: int, k_range: range, model_kw: dict
+    name: str,
+    objective: str,
+    k: int | str,
+    seed: int,
+    step: int,
+    bic_step: int,
+    k_range: range,
+    model_kw: dict,
+    cv_step: int = 25,
+    cv_k_range: range = range(2, 10),
+    cv_kw: dict | None = None,
 ) -> dict[str, Any]:
     demos = load_shape(name)
     train, test = demos[:4], demos[4:]
@@ -120,6 +186,10 @@ def _shape_row(
         Xb = np.vstack([d.pos[::bic_step] for d in train])
         Vb = np.vstack([d.vel[::bic_step] for d in train])
         kk, _ = select_n_components_bic(Xb, Vb, k_range, criterion_model="gmm", random_state=seed)
+    elif k == "cv":
+        kk, _ = select_n_components_cv(
+            train, cv_k_range, objective, step=cv_step, random_state=seed, **{**model_kw, **(cv_kw or {})}
+        )
     else:
         kk = int(k)
     model = SEDS(n_components=kk, objective=objective, random_state=seed, **model_kw).fit(X, V)
@@ -153,6 +223,9 @@ DEFAULT_MODEL_KW: dict[str, dict[str, Any]] = {
     "mse": {"n_init": 3, "max_iter": 300},
 }
 
+#: Extra SEDS settings of the cross-validation fits of ``k="cv"`` (on top of the model's; cheap, truncated fits).
+CV_MODEL_KW: dict[str, Any] = {"max_iter": 150}
+
 METRICS = ("train_rmse", "test_rmse", "train_edot", "test_edot", "test_dtw", "k", "fit_time_s")
 
 
@@ -166,6 +239,10 @@ def run(
     step: int = 10,
     bic_step: int = 25,
     k_range: range = range(1, 11),
+    cv_step: int = 25,
+    cv_k_range: range = range(2, 10),
+    cv_kw: dict[str, Any] | None = None,
+    n_jobs: int = 1,
     **model_kw: Any,
 ) -> dict[str, Any]:
     """Run the benchmark; returns ``{"config", "rows", "aggregate", "reference", "total_time_s"}``.
@@ -177,11 +254,18 @@ def run(
     model_kw = {**DEFAULT_MODEL_KW.get(objective, {}), **model_kw}
     shapes = list(SHAPES) if shapes is None else list(shapes)
     t0 = time.perf_counter()
-    rows = [
-        _shape_row(name, objective, k, seed + r, step, bic_step, k_range, model_kw)
+    cv_kw = dict(CV_MODEL_KW if cv_kw is None else cv_kw)
+    args = [
+        (name, objective, k, seed + r, step, bic_step, k_range, model_kw, cv_step, cv_k_range, cv_kw)
         for r in range(repetitions)
         for name in shapes
     ]
+    if n_jobs == 1:
+        rows = [_shape_row(*a) for a in args]
+    else:
+        from joblib import Parallel, delayed
+
+        rows = Parallel(n_jobs=n_jobs)(delayed(_shape_row)(*a) for a in args)
     agg = {}
     for mtr in METRICS:
         v = np.array([row[mtr] for row in rows], dtype=float)
@@ -196,6 +280,10 @@ def run(
             "step": step,
             "bic_step": bic_step,
             "k_range": [k_range.start, k_range.stop],
+            "cv_step": cv_step,
+            "cv_k_range": [cv_k_range.start, cv_k_range.stop],
+            "cv_kw": cv_kw,
+            "n_jobs": n_jobs,
             "model_kw": model_kw,
         },
         "rows": rows,
