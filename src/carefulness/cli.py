@@ -433,14 +433,14 @@ def bench_lasa(
     shapes: Optional[list[str]] = typer.Option(None, "--shape", help="Only these shapes (repeat); default all 26."),
     repetitions: int = typer.Option(1, help="Repetitions with different seeds."),
     objective: str = typer.Option("mse", help="likelihood or mse."),
-    k: str = typer.Option("bic", help="Components per shape, or 'bic'."),
+    k: str = typer.Option("bic", help="Components per shape: a number, 'bic', or 'cv' (leave-one-demo-out on the training demos)."),
     seed: int = typer.Option(0),
 ) -> None:
     """SEDS on the LASA handwriting set: velocity RMSE, edot, DTW and fit time per shape."""
     from carefulness.bench.lasa import run
 
     _bench_done(run(shapes=shapes or None, repetitions=repetitions, objective=objective,
-                    k=k if k == "bic" else int(k), seed=seed), json_out)
+                    k=k if k in ("bic", "cv") else int(k), seed=seed), json_out)
 
 
 @bench_app.command("controller")
