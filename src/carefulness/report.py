@@ -15,7 +15,7 @@ import numpy as np
 
 from carefulness import atomic
 from carefulness.plotting import COLORS, NAMES, mark_synthetic, pyplot, save
-from carefulness.trial import LABELS
+from carefulness.trial import CONDITION_LABELS, LABELS
 
 CLASSIFIER_NAMES = {
     "paper": "paper Eq. 3 (belief adaptation)",
@@ -217,7 +217,7 @@ def anticipation(replays: dict[tuple[str, str, str, str], Any], pred: Any, step_
                 final_label=lab[np.arange(len(keys)), lens - 1].astype(np.int64),
                 final_proba=np.zeros((len(keys), 2)), decision_step=zeros.astype(np.int64), decision_time=zeros,
             )
-        truth = [{"empty": "not_careful", "full": "careful"}[k[2]] for k in keys]
+        truth = [CONDITION_LABELS[k[2]] for k in keys]
         curve = anticipation_curve(results, truth, step_s=step_s)
         for row in curve.rows():
             out.append({"split": split, "n_trials": len(keys), **row})
@@ -273,10 +273,10 @@ def group_table(pred: Any, by: str) -> Any:
     )
 
 
-def write_csv(frame: Any, path: str | Path) -> None:
+def write_csv(frame: Any, path: str | Path, float_precision: int = 6) -> None:
     """CSV atomically, floats with fixed precision."""
     with atomic.atomic_path(path) as tmp:
-        frame.write_csv(tmp, float_precision=6)
+        frame.write_csv(tmp, float_precision=float_precision)
 
 
 def write_text(path: str | Path, text: str) -> None:

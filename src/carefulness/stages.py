@@ -55,6 +55,26 @@ class ManifestRow:
         ]
 
 
+def write_parquet(frame: Any, path: str | Path) -> None:
+    """Write a polars frame as Parquet atomically, without statistics (byte-stable)."""
+    with atomic.atomic_path(path) as tmp:
+        frame.write_parquet(tmp, statistics=False)
+
+
+def concat_parquet(paths: list[Path], empty: Any = None) -> Any:
+    """The non-empty Parquet tables among ``paths``, in sorted path order, as one frame.
+
+    ``empty`` is returned when there are none (default: an empty frame).
+    """
+    import polars as pl
+
+    frames = [pl.read_parquet(p) for p in sorted(paths)]
+    frames = [f for f in frames if f.height]
+    if not frames:
+        return pl.DataFrame() if empty is None else empty
+    return pl.concat(frames, how="vertical")
+
+
 def write_tsv(path: str | Path, rows: list[ManifestRow]) -> None:
     """Write manifest rows as TSV (header first), atomically, in a stable order."""
     buf = _io.StringIO()
@@ -218,10 +238,7 @@ def kinematics_participant(
     steps = trials_frame(done) if done else None
     summary = summary_frame(done) if done else None
     for frame, out in ((steps, steps_out), (summary, summary_out)):
-        if frame is None:
-            frame = pl.DataFrame()
-        with atomic.atomic_path(out) as tmp:
-            frame.write_parquet(tmp, statistics=False)
+        write_parquet(pl.DataFrame() if frame is None else frame, out)
     write_tsv(manifest_out, rows)
     return rows
 
@@ -238,20 +255,12 @@ def collect(
 
     Returns (number of accepted trials, number of rejected files).
     """
-    import polars as pl
-
-    def concat(paths: list[Path]) -> pl.DataFrame:
-        frames = [pl.read_parquet(p) for p in sorted(paths)]
-        frames = [f for f in frames if f.height > 0]
-        return pl.concat(frames, how="vertical") if frames else pl.DataFrame()
-
-    for frame, out in ((concat(steps), trials_out), (concat(summaries), summary_out)):
-        with atomic.atomic_path(out) as tmp:
-            frame.write_parquet(tmp, statistics=False)
+    trials, summary = concat_parquet(steps), concat_parquet(summaries)
+    write_parquet(trials, trials_out)
+    write_parquet(summary, summary_out)
     rejected = [r for m in manifests for r in read_tsv(m) if r.status != "accepted"]
     write_tsv(rejected_out, rejected)
-    n = pl.read_parquet(summary_out).height if Path(summary_out).stat().st_size else 0
-    return n, len(rejected)
+    return summary.height, len(rejected)
 
 
 def _data_sha256(*arrays: Any) -> str:
@@ -340,8 +349,9 @@ def draw_figure(
         data = summ.filter((pl.col("task") == "handover") & pl.col("label").is_in(list(LABELS)))
         stats = figures.fig2(data, out, synthetic)
         if table is not None:
-            with atomic.atomic_path(table) as tmp:
-                stats.write_csv(tmp, float_precision=6)
+            from carefulness.report import write_csv
+
+            write_csv(stats, table)
     elif name == "fig4":
         if models is None:
             raise ValueError("fig4 needs --models")
@@ -367,15 +377,12 @@ def train_set(steps: list[Path], cfg: dict[str, Any], out: Path) -> int:
     from carefulness.split import TRAIN, split_expr
     from carefulness.trial import LABELS
 
-    frames = [pl.read_parquet(p) for p in sorted(steps)]
-    frames = [f for f in frames if f.height]
-    df = pl.concat(frames) if frames else pl.DataFrame()
+    df = concat_parquet(steps)
     if df.height:
         df = df.with_columns(split_expr(cfg)).filter(
             (pl.col("split") == TRAIN) & pl.col("label").is_in(list(LABELS))
         ).drop("split")
-    with atomic.atomic_path(out) as tmp:
-        df.write_parquet(tmp, statistics=False)
+    write_parquet(df, out)
     return df.select("participant", "object", "condition", "trial").unique().height if df.height else 0
 
 
@@ -401,7 +408,7 @@ def classifiers_from(models_dir: Path, train: Path, cfg: dict[str, Any]) -> dict
 
     from carefulness.belief import PaperClassifier, PrefixFeatureBaseline, SequentialLLRClassifier
     from carefulness.ds import load_model
-    from carefulness.trial import LABELS
+    from carefulness.trial import CONDITION_LABELS, LABELS
 
     models = [load_model(Path(models_dir) / f"{label}.json") for label in LABELS]
     dt = float(get(cfg, "classifier.dt"))
@@ -414,7 +421,7 @@ def classifiers_from(models_dir: Path, train: Path, cfg: dict[str, Any]) -> dict
     )
     tr = pl.read_parquet(train)
     xs, xds, ts, ids = _trial_arrays(tr)
-    y = [{"empty": "not_careful", "full": "careful"}[i[2]] for i in ids]
+    y = [CONDITION_LABELS[i[2]] for i in ids]
     baseline = PrefixFeatureBaseline(C=float(get(cfg, "classifier.baseline_C")), dt=dt).fit(xs, xds, y, times=ts)
     return {"paper": paper, "llr": llr, "baseline": baseline, "models": models}
 
@@ -478,8 +485,7 @@ def replay_participant(
                 pl.Series("label_baseline", r_base.label.astype(np.int8)),
             )
             out = replay_dir / o / c / f"{t}.parquet"
-            with atomic.atomic_path(out) as tmp:
-                table.write_parquet(tmp, statistics=False)
+            write_parquet(table, out)
             for name, r in zip(CLASSIFIERS, (r_paper, r_llr, r_base)):
                 rows.append(
                     {
@@ -503,8 +509,7 @@ def replay_participant(
                 )
     schema = prediction_schema()
     frame = pl.DataFrame(rows, schema=schema) if rows else pl.DataFrame(schema=schema)
-    with atomic.atomic_path(predictions) as tmp:
-        frame.write_parquet(tmp, statistics=False)
+    write_parquet(frame, predictions)
     return len(rows) // len(CLASSIFIERS)
 
 
@@ -548,11 +553,9 @@ def _load_replays(replay_dirs: list[Path]) -> dict[tuple[str, str, str, str], An
 def read_predictions(paths: list[Path]) -> Any:
     import polars as pl
 
-    frames = [pl.read_parquet(p) for p in sorted(paths)]
-    frames = [f for f in frames if f.height]
-    if not frames:
-        return pl.DataFrame(schema=prediction_schema())
-    return pl.concat(frames).sort(["participant", "object", "condition", "trial", "classifier"])
+    return concat_parquet(paths, empty=pl.DataFrame(schema=prediction_schema())).sort(
+        ["participant", "object", "condition", "trial", "classifier"]
+    )
 
 
 def classifier_report(predictions: list[Path], replay_dirs: list[Path], out_dir: Path) -> dict[str, Any]:
@@ -641,8 +644,9 @@ def classifier_sweep(models_dir: Path, train: Path, cfg: dict[str, Any], out: Pa
             "frac_confident": round(float(np.mean(r.committed)), 4),
         })
     frame = pl.DataFrame(rows)
-    with atomic.atomic_path(out) as tmp:
-        frame.write_csv(tmp, float_precision=4)
+    from carefulness.report import write_csv
+
+    write_csv(frame, out, float_precision=4)
     return frame
 
 
@@ -730,8 +734,7 @@ def robot_participant(
             }
         )
     frame = pl.DataFrame(rows) if rows else pl.DataFrame()
-    with atomic.atomic_path(outcomes) as tmp:
-        frame.write_parquet(tmp, statistics=False)
+    write_parquet(frame, outcomes)
     return len(rows)
 
 
@@ -771,9 +774,9 @@ def robot_report(
     t1, t1md = report.table_i(pred, chooser, synthetic)
     report.write_csv(t1, out_dir / "table1.csv")
     report.write_text(out_dir / "table1.md", t1md)
-    frames = [pl.read_parquet(p) for p in sorted(outcomes)]
-    frames = [f for f in frames if f.height]
-    outc = pl.concat(frames).sort(["participant", "object", "condition", "trial"]) if frames else pl.DataFrame()
+    outc = concat_parquet(outcomes)
+    if outc.height:
+        outc = outc.sort(["participant", "object", "condition", "trial"])
     report.write_csv(outc, out_dir / "robot_outcomes.csv")
     table = report.outcome_table(outc)
     report.write_csv(table, out_dir / "outcomes.csv")
@@ -869,6 +872,7 @@ def model_selection(train: Path, cfg: dict[str, Any], out: Path) -> Any:
                 "heldout_mean_cond_loglik": round(ll / max(n, 1), 4),
             })
     frame = pl.DataFrame(rows)
-    with atomic.atomic_path(out) as tmp:
-        frame.write_csv(tmp, float_precision=5)
+    from carefulness.report import write_csv
+
+    write_csv(frame, out, float_precision=5)
     return frame
