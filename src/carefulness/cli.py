@@ -71,12 +71,10 @@ def ingest(
     from carefulness.io.errors import LogFormatError
     from carefulness.io.layout import identity_from_path
     from carefulness.stages import reader_limits
-    from carefulness.trial import CONDITION_LABELS, TrialId
+    from carefulness.trial import TrialId
 
     cfg = _cfg(config, settings)
     ident = identity_from_path(file)
-    if ident is not None and ident.condition not in (*CONDITION_LABELS, "half"):
-        ident = None  # a deep path that is not a logs/ layout
     given = [participant, object, condition, trial]
     if any(v is not None for v in given):
         if ident is None and not all(v is not None for v in given):

@@ -20,6 +20,8 @@ import numpy as np
 #: cup 90 % full of water = careful). Conditions absent here have no label.
 CONDITION_LABELS: dict[str, str] = {"empty": "not_careful", "full": "careful"}
 LABELS: tuple[str, str] = ("not_careful", "careful")
+#: Condition folder names of the logs/ layout (``half`` has no label).
+CONDITIONS: tuple[str, ...] = ("empty", "full", "half")
 
 
 @dataclass(frozen=True)

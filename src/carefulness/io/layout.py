@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from carefulness.io.errors import LogFormatError
-from carefulness.trial import TrialId
+from carefulness.trial import CONDITIONS, TrialId
 
 PARTICIPANTS_TSV = "participants.tsv"
 #: Extensions of log files (case-insensitive).
@@ -34,7 +34,8 @@ def identity_from_path(path: str | Path, logs_root: str | Path | None = None) ->
 
     With ``logs_root`` the path must lie exactly 4 levels below it
     (``<participant>/<object>/<condition>/<trial>.<ext>``); without, the last
-    four components are used. The trial is the file stem (``1_right``,
+    four components are used if the condition is one of
+    :data:`carefulness.trial.CONDITIONS`. The trial is the file stem (``1_right``,
     ``trial03``). Hidden components and unknown extensions give None.
     """
     p = Path(path)
@@ -47,7 +48,10 @@ def identity_from_path(path: str | Path, logs_root: str | Path | None = None) ->
             return None
     else:
         parts = p.parts[-4:]
-        if len(p.parts) < 4:
+        # Without a root the last four parts are a guess: take it only when the
+        # condition level is a real condition, so a deep path elsewhere is not
+        # mistaken for a trial identity.
+        if len(p.parts) < 4 or parts[2] not in CONDITIONS:
             return None
     participant, obj, condition, name = parts
     stem = Path(name).stem
