@@ -105,6 +105,16 @@ _ZERO3 = np.zeros(3)
 _ZERO3.flags.writeable = False
 
 
+def _copy_reference(buf: np.ndarray, v: np.ndarray, nonzero: list[bool], i: int) -> None:
+    """Copy a reference term into its slot of the task map, skipping the copy while it stays the shared zero.
+
+    ``nonzero[i]`` remembers whether the slot holds anything but zeros.
+    """
+    if nonzero[i] or v is not _ZERO3:
+        buf[:] = v
+        nonzero[i] = v is not _ZERO3
+
+
 def _zero3() -> np.ndarray:
     return _ZERO3
 
@@ -439,24 +449,12 @@ class QPController:
         # Task residual r = Jdot qd - xdd, xdd = Kp e + Kd ed + xdd_d (paper Eq. 7), as one map of u.
         np.subtract(target.pos, dyn.pos, out=self._u_epos)
         nz = self._u_nz
-        v = target.vel
-        if nz[0] or v is not _ZERO3:
-            self._u_vel[:] = v
-            nz[0] = v is not _ZERO3
-        v = target.acc
-        if nz[1] or v is not _ZERO3:
-            self._u_acc[:] = v
-            nz[1] = v is not _ZERO3
+        _copy_reference(self._u_vel, target.vel, nz, 0)
+        _copy_reference(self._u_acc, target.acc, nz, 1)
         if hold:
             self._u_erot[:] = pin.log3(np.dot(target.rot, dyn.rot.T, out=self._RRt))
-            v = target.ang_vel
-            if nz[2] or v is not _ZERO3:
-                self._u_angvel[:] = v
-                nz[2] = v is not _ZERO3
-            v = target.ang_acc
-            if nz[3] or v is not _ZERO3:
-                self._u_angacc[:] = v
-                nz[3] = v is not _ZERO3
+            _copy_reference(self._u_angvel, target.ang_vel, nz, 2)
+            _copy_reference(self._u_angacc, target.ang_acc, nz, 3)
         else:  # orientation free: only damp the angular velocity (gain kd_rot_free, in R)
             self._u_rot.fill(0.0)
             nz[2] = nz[3] = False
