@@ -12,7 +12,7 @@ from carefulness.bench.ingest import motive_csv
 from carefulness.io import LogFormatError, read_trial, sniff_format
 from carefulness.trial import TrialId
 
-FIXTURE = Path(__file__).resolve().parents[2] / "shared" / "fixtures" / "motive" / "take_format_1.21_meters.csv"
+FIXTURE = Path(__file__).resolve().parent / "fixtures" / "motive" / "take_format_1.21_meters.csv"
 ID = TrialId("p01", "red-cup", "full", "1_right")
 
 

@@ -12,10 +12,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from carefulness.errors import KinematicsError
 from carefulness.kinematics import (
-    SUMMARY_SCHEMA,
-    TRIALS_SCHEMA,
-    KinematicsError,
     KinematicsParams,
     distance_to_target,
     fill_gaps,
@@ -25,103 +23,12 @@ from carefulness.kinematics import (
     resample,
     savgol_window,
     smooth,
-    summary_frame,
-    trials_frame,
 )
 from carefulness.trial import Trial, TrialId
 
-RATE = 120.0
+from _reaches import ONE, PARAMS, RATE, Reach, make_trial, min_jerk, recording  # noqa: E402
+
 CONFIG = Path(__file__).resolve().parents[1] / "workflow" / "config.yaml"
-
-#: Values of workflow/config.yaml (checked against it in test_from_config).
-PARAMS = KinematicsParams(
-    target="final",
-    rate_hz=120.0,
-    glitch_jump_m=0.05,
-    frozen_frames=6,
-    savgol_window_s=0.1,
-    savgol_order=3,
-    onset_speed=0.05,
-    offset_speed=0.03,
-    min_duration_s=0.2,
-    max_gap_s=0.25,
-)
-
-
-# --------------------------------------------------------------------------
-# generated recordings
-# --------------------------------------------------------------------------
-
-
-@dataclass(frozen=True)
-class Reach:
-    """A minimum-jerk straight-line movement by `delta` [m] from t0 [s] over T [s]."""
-
-    t0: float
-    T: float
-    delta: tuple[float, float, float]
-
-    def onset_offset(self, onset_speed: float, offset_speed: float) -> tuple[float, float]:
-        """Analytic times [s] where the speed first reaches onset_speed and,
-        after the peak, falls under offset_speed."""
-        d = float(np.linalg.norm(self.delta))
-
-        def tau(v: float) -> float:
-            # speed = d/T * 30 tau^2 (1 - tau)^2  ->  tau (1 - tau) = sqrt(v T / (30 d))
-            c = np.sqrt(v * self.T / (30.0 * d))
-            return float((1.0 - np.sqrt(1.0 - 4.0 * c)) / 2.0)
-
-        return self.t0 + tau(onset_speed) * self.T, self.t0 + (1.0 - tau(offset_speed)) * self.T
-
-
-def min_jerk(t: np.ndarray, reaches: list[Reach], start=(0.1, 0.2, 1.0)) -> tuple[np.ndarray, np.ndarray]:
-    """Analytic position [m] and velocity [m/s] of a sum of minimum-jerk reaches."""
-    p = np.tile(np.asarray(start, float), (t.size, 1))
-    v = np.zeros_like(p)
-    for r in reaches:
-        tau = np.clip((t - r.t0) / r.T, 0.0, 1.0)
-        s = 10 * tau**3 - 15 * tau**4 + 6 * tau**5
-        ds = (30 * tau**2 - 60 * tau**3 + 30 * tau**4) / r.T
-        p += s[:, None] * np.asarray(r.delta)
-        v += ds[:, None] * np.asarray(r.delta)
-    return p, v
-
-
-def make_trial(
-    t: np.ndarray,
-    position: np.ndarray,
-    *,
-    participant: str = "p01",
-    condition: str = "full",
-    trial: str = "1",
-    rate_hz: float = RATE,
-) -> Trial:
-    return Trial(
-        id=TrialId(participant, "red-cup", condition, trial),
-        t=t,
-        position=position,
-        orientation=None,
-        frame=np.arange(t.size),
-        rate_hz=rate_hz,
-        body="wrist",
-        source_format="test",
-        task="handover",
-        synthetic=True,
-    )
-
-
-def recording(
-    reaches: list[Reach], duration: float, *, noise: float = 2e-4, seed: int = 0, t_start: float = 0.0
-) -> tuple[Trial, np.ndarray, np.ndarray]:
-    """A trial at 120 Hz with Gaussian marker noise [m], and its analytic position and velocity."""
-    n = int(round(duration * RATE))
-    t = t_start + np.arange(n) / RATE
-    p, v = min_jerk(t, reaches)
-    noisy = p + np.random.default_rng(seed).normal(0.0, noise, p.shape)
-    return make_trial(t, noisy), p, v
-
-
-ONE = Reach(t0=1.5, T=1.0, delta=(0.4, 0.1, 0.05))
 
 
 def idx_of(t: float, t0: float = 0.0) -> float:
@@ -479,54 +386,6 @@ def test_from_config():
     bad = {**cfg, "kinematics": {k: v for k, v in cfg["kinematics"].items() if k != "onset_speed"}}
     with pytest.raises(ValueError, match="onset_speed"):
         KinematicsParams.from_config(bad, "handover")
-
-
-def _cohort() -> list[tuple[Trial, object]]:
-    out = []
-    for k, (part, cond, trial) in enumerate([("p02", "empty", "1"), ("p01", "half", "10"), ("p01", "full", "2")]):
-        tr, _, _ = recording([replace(ONE, T=0.8 + 0.2 * k)], 3.5, seed=k)
-        tr = make_trial(tr.t, tr.position, participant=part, condition=cond, trial=trial)
-        out.append((tr, process_trial(tr, **PARAMS.as_kwargs())))
-    return out
-
-
-def test_trials_frame_schema_order_and_values():
-    pairs = _cohort()
-    df = trials_frame(pairs)
-    assert df.schema == pl.Schema(TRIALS_SCHEMA)
-    assert df.height == sum(s.n_steps for _, s in pairs)
-    keys = df.select("participant", "condition", "trial").unique(maintain_order=True).rows()
-    assert keys == [("p01", "full", "2"), ("p01", "half", "10"), ("p02", "empty", "1")]
-    assert df.filter(pl.col("condition") == "half")["label"].is_null().all()
-    assert set(df.filter(pl.col("condition") == "empty")["label"]) == {"not_careful"}
-    tr, seg = pairs[2]
-    one = df.filter(pl.col("participant") == "p01", pl.col("trial") == "2")
-    np.testing.assert_array_equal(one["step"].to_numpy(), np.arange(seg.n_steps))
-    np.testing.assert_array_equal(one["x"].to_numpy(), seg.x)
-    np.testing.assert_array_equal(one["xdot"].to_numpy(), seg.xdot)
-    np.testing.assert_array_equal(one.select("vx", "vy", "vz").to_numpy(), seg.velocity)
-    np.testing.assert_array_equal(one.select("px", "py", "pz").to_numpy(), seg.position)
-    assert one["synthetic"].all() and set(one["task"]) == {"handover"}
-    assert trials_frame(pairs[::-1]).equals(df)
-    with pytest.raises(ValueError, match="duplicate"):
-        trials_frame(pairs + pairs[:1])
-    assert trials_frame([]).schema == pl.Schema(TRIALS_SCHEMA)
-
-
-def test_summary_frame():
-    pairs = _cohort()
-    df = summary_frame(pairs)
-    assert df.schema == pl.Schema(SUMMARY_SCHEMA)
-    assert df.height == 3
-    assert df["participant"].to_list() == ["p01", "p01", "p02"]
-    row = df.row(2, named=True)
-    seg = pairs[0][1]
-    assert row["duration_s"] == seg.duration_s and row["peak_speed"] == seg.peak_speed
-    assert row["reach_distance"] == seg.x[0] and row["onset_time_s"] == seg.onset_time_s
-    assert row["path_length"] == pytest.approx(np.linalg.norm(ONE.delta), abs=0.01)
-    assert row["n_steps"] == seg.n_steps
-    assert not row["ran_on"] and row["n_glitches"] == 0
-    assert summary_frame(pairs[::-1]).equals(df)
 
 
 # --------------------------------------------------------------------------

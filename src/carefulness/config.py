@@ -14,11 +14,9 @@ import json
 from pathlib import Path
 from typing import Any
 
+from carefulness.errors import ConfigError
+
 DEFAULT_CONFIG = Path("workflow/config.yaml")
-
-
-class ConfigError(ValueError):
-    """The configuration is missing or lacks a key a command needs."""
 
 
 def load(config: str | Path | None = None, settings: str | None = None) -> dict[str, Any]:

@@ -1,7 +1,7 @@
 """Kinematics: from a raw :class:`~carefulness.trial.Trial` to the reach's ``(x, xdot)``.
 
-No file I/O happens here: functions take arrays or Trials and return arrays,
-a :class:`Segment` or a polars DataFrame.
+No file I/O happens here: functions take arrays or Trials and return arrays
+or a :class:`Segment` (the tables are built in :mod:`carefulness.pipeline.kinematics`).
 
 Pipeline (:func:`process_trial`), each step a small function:
 
@@ -28,15 +28,15 @@ reach onset, ``Segment.onset_time_s`` is the onset on the recording's clock.
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-import polars as pl
 from scipy.interpolate import CubicSpline
 from scipy.signal import savgol_filter
 
+from carefulness.errors import ConfigError, KinematicsError
 from carefulness.trial import Trial
 
 __all__ = [
@@ -56,28 +56,10 @@ __all__ = [
     "select_reach",
     "distance_to_target",
     "process_trial",
-    "trials_frame",
-    "summary_frame",
-    "TRIALS_SCHEMA",
-    "SUMMARY_SCHEMA",
 ]
 
 #: Target spec: ``"final"`` (the reach's own offset position) or a point [m].
 Target = str | Sequence[float] | np.ndarray
-
-
-class KinematicsError(ValueError):
-    """A trial cannot be made into a reach segment.
-
-    ``str(err)`` is ``<trial key>: <reason>``; ``time_s`` is the time on the
-    recording's clock [s] where the problem is, when there is one.
-    """
-
-    def __init__(self, key: str, reason: str, time_s: float | None = None) -> None:
-        self.key = key
-        self.reason = reason
-        self.time_s = time_s
-        super().__init__(f"{key or '<trial>'}: {reason}")
 
 
 # --------------------------------------------------------------------------
@@ -760,11 +742,11 @@ class KinematicsParams:
         """Read ``kinematics.*``, ``ingest.max_gap_s`` and ``tasks[task].target``.
 
         Raises:
-            ValueError: unknown task, or a missing / malformed key.
+            ConfigError: unknown task, or a missing / malformed key.
         """
         tasks = cfg.get("tasks") or {}
         if task not in tasks:
-            raise ValueError(f"config: unknown task {task!r} (tasks: {sorted(tasks)})")
+            raise ConfigError(f"config: unknown task {task!r} (tasks: {sorted(tasks)})")
         raw_target = tasks[task].get("target")
         if raw_target == "final":
             target: str | tuple[float, float, float] = "final"
@@ -772,9 +754,9 @@ class KinematicsParams:
             try:
                 vals = tuple(float(v) for v in raw_target)  # type: ignore[union-attr]
             except TypeError as err:
-                raise ValueError(f"config: tasks.{task}.target must be 'final' or [x, y, z], got {raw_target!r}") from err
+                raise ConfigError(f"config: tasks.{task}.target must be 'final' or [x, y, z], got {raw_target!r}") from err
             if len(vals) != 3:
-                raise ValueError(f"config: tasks.{task}.target must have 3 coordinates, got {raw_target!r}")
+                raise ConfigError(f"config: tasks.{task}.target must have 3 coordinates, got {raw_target!r}")
             target = (vals[0], vals[1], vals[2])
         k = cfg.get("kinematics") or {}
         try:
@@ -794,7 +776,7 @@ class KinematicsParams:
                 main_fraction=float(k["main_fraction"]),
             )
         except KeyError as err:
-            raise ValueError(f"config: missing key {err.args[0]!r} for kinematics") from err
+            raise ConfigError(f"config: missing key {err.args[0]!r} for kinematics") from err
 
     def as_kwargs(self) -> dict[str, Any]:
         """Keyword arguments for :func:`process_trial`."""
@@ -803,135 +785,3 @@ class KinematicsParams:
     def process(self, trial: Trial) -> Segment:
         """``process_trial(trial, **self.as_kwargs())``."""
         return process_trial(trial, **self.as_kwargs())
-
-
-# --------------------------------------------------------------------------
-# tables
-# --------------------------------------------------------------------------
-
-_ID_SCHEMA: dict[str, pl.DataType] = {
-    "participant": pl.String(),
-    "object": pl.String(),
-    "condition": pl.String(),
-    "trial": pl.String(),
-    "label": pl.String(),
-    "task": pl.String(),
-    "synthetic": pl.Boolean(),
-}
-_SORT = ["participant", "object", "condition", "trial"]
-
-#: Column names and dtypes of :func:`trials_frame`.
-TRIALS_SCHEMA: dict[str, pl.DataType] = {
-    **_ID_SCHEMA,
-    "step": pl.Int32(),
-    **{c: pl.Float64() for c in ("t", "x", "xdot", "px", "py", "pz", "vx", "vy", "vz", "speed")},
-}
-
-#: Column names and dtypes of :func:`summary_frame`.
-SUMMARY_SCHEMA: dict[str, pl.DataType] = {
-    **_ID_SCHEMA,
-    "n_steps": pl.Int32(),
-    "duration_s": pl.Float64(),
-    "peak_speed": pl.Float64(),
-    "path_length": pl.Float64(),
-    "reach_distance": pl.Float64(),
-    "onset_time_s": pl.Float64(),
-    "started_mid_reach": pl.Boolean(),
-    "ended_mid_reach": pl.Boolean(),
-    "ran_on": pl.Boolean(),
-    "n_episodes": pl.Int32(),
-    "n_glitches": pl.Int32(),
-    "n_frozen": pl.Int32(),
-    "n_interpolated": pl.Int32(),
-}
-
-
-def _identity(trial: Trial) -> dict[str, Any]:
-    i = trial.id
-    return {
-        "participant": i.participant,
-        "object": i.object,
-        "condition": i.condition,
-        "trial": i.trial,
-        "label": trial.label,
-        "task": trial.task,
-        "synthetic": bool(trial.synthetic),
-    }
-
-
-def _check_unique(pairs: list[tuple[Trial, Segment]]) -> None:
-    keys = [t.id.key for t, _ in pairs]
-    if len(set(keys)) != len(keys):
-        dup = sorted({k for k in keys if keys.count(k) > 1})
-        raise ValueError(f"duplicate trials: {dup}")
-
-
-def trials_frame(trials_and_segments: Iterable[tuple[Trial, Segment]]) -> pl.DataFrame:
-    """One row per reach step of every trial (the ``results/trials.parquet`` table).
-
-    Columns (:data:`TRIALS_SCHEMA`): identity ``participant, object, condition,
-    trial`` (strings), ``label`` (``careful`` / ``not_careful`` / null),
-    ``task``, ``synthetic``; ``step`` (int32 from 0); ``t`` [s from onset];
-    ``x`` [m]; ``xdot`` [m/s]; ``px, py, pz`` [m] and ``vx, vy, vz`` [m/s] in
-    the capture frame; ``speed`` [m/s]. Rows are sorted by participant,
-    object, condition, trial (string order) and step, so equal inputs give
-    equal frames whatever the input order.
-
-    Raises:
-        ValueError: the same trial key appears twice.
-    """
-    pairs = list(trials_and_segments)
-    _check_unique(pairs)
-    if not pairs:
-        return pl.DataFrame(schema=TRIALS_SCHEMA)
-    parts = []
-    for trial, s in pairs:
-        n = s.n_steps
-        ident = _identity(trial)
-        cols: dict[str, Any] = {c: pl.Series(c, [v] * n, dtype=_ID_SCHEMA[c]) for c, v in ident.items()}
-        cols["step"] = pl.Series("step", np.arange(n, dtype=np.int32))
-        cols.update(
-            t=s.t, x=s.x, xdot=s.xdot,
-            px=s.position[:, 0], py=s.position[:, 1], pz=s.position[:, 2],
-            vx=s.velocity[:, 0], vy=s.velocity[:, 1], vz=s.velocity[:, 2],
-            speed=s.speed,
-        )
-        parts.append(pl.DataFrame(cols, schema=TRIALS_SCHEMA))
-    return pl.concat(parts, how="vertical").sort([*_SORT, "step"])
-
-
-def summary_frame(trials_and_segments: Iterable[tuple[Trial, Segment]]) -> pl.DataFrame:
-    """One row per trial (:data:`SUMMARY_SCHEMA`), sorted like :func:`trials_frame`.
-
-    ``duration_s`` onset to offset [s]; ``peak_speed`` [m/s]; ``path_length``
-    [m]; ``reach_distance`` = x at onset [m]; ``onset_time_s`` on the
-    recording's clock [s]; the Segment's flags and cleaning counts.
-
-    Raises:
-        ValueError: the same trial key appears twice.
-    """
-    pairs = list(trials_and_segments)
-    _check_unique(pairs)
-    rows = []
-    for trial, s in pairs:
-        rows.append(
-            {
-                **_identity(trial),
-                "n_steps": s.n_steps,
-                "duration_s": s.duration_s,
-                "peak_speed": s.peak_speed,
-                "path_length": s.path_length,
-                "reach_distance": s.reach_distance,
-                "onset_time_s": s.onset_time_s,
-                "started_mid_reach": s.started_mid_reach,
-                "ended_mid_reach": s.ended_mid_reach,
-                "ran_on": s.ran_on,
-                "n_episodes": s.n_episodes,
-                "n_glitches": s.n_glitches,
-                "n_frozen": s.n_frozen,
-                "n_interpolated": s.n_interpolated,
-            }
-        )
-    if not rows:
-        return pl.DataFrame(schema=SUMMARY_SCHEMA)
-    return pl.DataFrame(rows, schema=SUMMARY_SCHEMA).sort(_SORT)

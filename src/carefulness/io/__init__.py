@@ -15,7 +15,7 @@ import stat
 import threading
 from pathlib import Path
 
-from carefulness.io.errors import LogFormatError
+from carefulness.errors import LogFormatError
 from carefulness.io.layout import check_layout, discover_trials, identity_from_path, read_participants
 from carefulness.io.sniff import sniff_bytes, sniff_format
 from carefulness.trial import Trial, TrialId

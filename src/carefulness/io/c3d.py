@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from carefulness.io.errors import LogFormatError
+from carefulness.errors import LogFormatError
 from carefulness.io.validate import Samples
 
 FORMAT = "c3d"

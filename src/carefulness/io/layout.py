@@ -13,7 +13,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from carefulness.io.errors import LogFormatError
+from carefulness.errors import LogFormatError
 from carefulness.trial import CONDITIONS, TrialId
 
 PARTICIPANTS_TSV = "participants.tsv"

@@ -21,8 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from carefulness.io._csv import parse_block
-from carefulness.io.errors import LogFormatError
+from carefulness.io.csvblock import parse_block
+from carefulness.errors import LogFormatError
 from carefulness.io.validate import Samples, mark_untracked
 
 FORMAT = "motive-csv"

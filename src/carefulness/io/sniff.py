@@ -5,7 +5,7 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from carefulness.io.errors import LogFormatError
+from carefulness.errors import LogFormatError
 
 #: Bytes of a file's start that decide its format.
 SNIFF_BYTES = 4096

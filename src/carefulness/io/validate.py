@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from carefulness.io.errors import LogFormatError
+from carefulness.errors import LogFormatError
 
 #: Largest tolerated deviation of a rotation quaternion's norm from 1.
 QUATERNION_NORM_TOL = 1e-2

@@ -1,4 +1,4 @@
-"""Tests of carefulness.mcaplog: Trial <-> MCAP, lossless, deterministic, readable by Rerun."""
+"""Tests of carefulness.io.mcap: Trial <-> MCAP, lossless, deterministic, readable by Rerun."""
 
 from __future__ import annotations
 
@@ -20,10 +20,11 @@ from hypothesis import strategies as st
 from hypothesis.extra import numpy as hnp
 from mcap.reader import make_reader
 
-from carefulness import mcaplog
+from carefulness.errors import CarefulnessError, McapFormatError
+from carefulness.io import mcap
 from carefulness.trial import Trial, TrialId
 
-MOTIVE_FIXTURE = Path(__file__).resolve().parents[2] / "shared" / "fixtures" / "motive" / "take_format_1.21_meters.csv"
+MOTIVE_FIXTURE = Path(__file__).resolve().parent / "fixtures" / "motive" / "take_format_1.21_meters.csv"
 
 
 def make_trial(n: int = 200, orientation: bool = True, raw: bytes | None = None, seed: int = 0) -> Trial:
@@ -76,8 +77,8 @@ def rerun_exe() -> Path:
 def test_round_trip_bit_exact(tmp_path: Path, orientation: bool) -> None:
     trial = make_trial(orientation=orientation, raw=RAW_CSV)
     path = tmp_path / "a" / "b.mcap"
-    mcaplog.write_trial(trial, path, raw=RAW_CSV)
-    back = mcaplog.read_trial(path)
+    mcap.write_trial(trial, path, raw=RAW_CSV)
+    back = mcap.read_trial(path)
     assert back == trial
     assert not back.valid.all() and np.isnan(back.position).any()
     if orientation:
@@ -92,14 +93,14 @@ def test_nan_payload_and_signed_zero_survive(tmp_path: Path) -> None:
     odd_nan = np.frombuffer(np.uint64(0x7FF8_DEAD_BEEF_0001).tobytes(), dtype=np.float64)[0]
     trial.position[0] = [odd_nan, -0.0, np.inf]
     trial.orientation[1] = [-np.nan, 0.0, -0.0, -np.inf]  # type: ignore[index]
-    mcaplog.write_trial(trial, tmp_path / "x.mcap")
-    assert mcaplog.read_trial(tmp_path / "x.mcap") == trial
+    mcap.write_trial(trial, tmp_path / "x.mcap")
+    assert mcap.read_trial(tmp_path / "x.mcap") == trial
 
 
 def test_empty_trial(tmp_path: Path) -> None:
     trial = make_trial(n=0, orientation=False)
-    mcaplog.write_trial(trial, tmp_path / "e.mcap")
-    assert mcaplog.read_trial(tmp_path / "e.mcap") == trial
+    mcap.write_trial(trial, tmp_path / "e.mcap")
+    assert mcap.read_trial(tmp_path / "e.mcap") == trial
 
 
 _text = st.text(max_size=12)
@@ -138,11 +139,11 @@ def test_round_trip_hypothesis(trial: Trial, raw: bytes | None) -> None:
         trial = trial.with_(source_sha256=hashlib.sha256(raw).hexdigest())
     with tempfile.TemporaryDirectory() as d:
         path = Path(d) / "h.mcap"
-        mcaplog.write_trial(trial, path, raw=raw, raw_name="src.bin" if raw is not None else None)
-        assert mcaplog.read_trial(path) == trial
-        assert mcaplog.read_metadata(path) == trial.metadata()
+        mcap.write_trial(trial, path, raw=raw, raw_name="src.bin" if raw is not None else None)
+        assert mcap.read_trial(path) == trial
+        assert mcap.read_metadata(path) == trial.metadata()
         if raw is not None:
-            assert mcaplog.read_attachment(path) == ("src.bin", raw)
+            assert mcap.read_attachment(path) == ("src.bin", raw)
         with open(path, "rb") as f:  # messages in time order, one per sample
             times = [m.log_time for _, _, m in make_reader(f).iter_messages(log_time_order=False)]
         assert times == sorted(times) and len(times) == trial.n_samples
@@ -162,47 +163,47 @@ def test_attachment_is_source_bytes(tmp_path: Path) -> None:
     raw = MOTIVE_FIXTURE.read_bytes() if MOTIVE_FIXTURE.exists() else RAW_CSV
     trial = make_trial(raw=raw).with_(source_path="logs/p03/red_cup/full/take_format_1.21_meters.csv")
     path = tmp_path / "t.mcap"
-    mcaplog.write_trial(trial, path, raw=raw)
-    name, data = mcaplog.read_attachment(path)
+    mcap.write_trial(trial, path, raw=raw)
+    name, data = mcap.read_attachment(path)
     assert name == "take_format_1.21_meters.csv" and data == raw
     att = _attachments(path)
     assert att[name][0] == "text/csv"
     assert att[name][2] == att[name][3] == round(trial.t[0] * 1e9)
-    assert att[mcaplog.SAMPLES_ATTACHMENT][0] == "application/octet-stream"
+    assert att[mcap.SAMPLES_ATTACHMENT][0] == "application/octet-stream"
 
 
 def test_c3d_attachment_media_type(tmp_path: Path) -> None:
     raw = bytes(range(256)) * 3
     trial = make_trial(raw=raw).with_(source_path="logs/p03/red_cup/full/7.c3d", source_format="c3d")
-    mcaplog.write_trial(trial, tmp_path / "c.mcap", raw=raw)
-    assert mcaplog.read_attachment(tmp_path / "c.mcap") == ("7.c3d", raw)
+    mcap.write_trial(trial, tmp_path / "c.mcap", raw=raw)
+    assert mcap.read_attachment(tmp_path / "c.mcap") == ("7.c3d", raw)
     assert _attachments(tmp_path / "c.mcap")["7.c3d"][0] == "application/octet-stream"
 
 
 def test_no_raw_and_bad_raw(tmp_path: Path) -> None:
     trial = make_trial(raw=RAW_CSV)
-    mcaplog.write_trial(trial, tmp_path / "n.mcap")
+    mcap.write_trial(trial, tmp_path / "n.mcap")
     with pytest.raises(LookupError):
-        mcaplog.read_attachment(tmp_path / "n.mcap")
-    assert mcaplog.read_format(tmp_path / "n.mcap")["raw_attachment"] == ""
+        mcap.read_attachment(tmp_path / "n.mcap")
+    assert mcap.read_format(tmp_path / "n.mcap")["raw_attachment"] == ""
     with pytest.raises(ValueError, match="sha256"):
-        mcaplog.write_trial(trial, tmp_path / "bad.mcap", raw=RAW_CSV + b"x")
+        mcap.write_trial(trial, tmp_path / "bad.mcap", raw=RAW_CSV + b"x")
     with pytest.raises(ValueError, match="reserved"):
-        mcaplog.write_trial(trial, tmp_path / "bad.mcap", raw=RAW_CSV, raw_name=mcaplog.SAMPLES_ATTACHMENT)
+        mcap.write_trial(trial, tmp_path / "bad.mcap", raw=RAW_CSV, raw_name=mcap.SAMPLES_ATTACHMENT)
     assert not (tmp_path / "bad.mcap").exists()
 
 
 def test_metadata_content(tmp_path: Path) -> None:
     trial = make_trial(orientation=False, raw=RAW_CSV)
     path = tmp_path / "m.mcap"
-    mcaplog.write_trial(trial, path, raw=RAW_CSV)
-    meta = mcaplog.read_metadata(path)
+    mcap.write_trial(trial, path, raw=RAW_CSV)
+    meta = mcap.read_metadata(path)
     assert meta == trial.metadata()
     assert meta["participant"] == "p03" and meta["label"] == "careful" and meta["orientation"] == "none"
     assert meta["rate_hz"] == "120.0" and meta["length_unit"] == "m" and meta["length_unit_source"] == "mm"
     assert meta["source_sha256"] == hashlib.sha256(RAW_CSV).hexdigest()
     assert meta["meta.take_name"] == "Prise n°7 — ümlaut" and meta["n_samples"] == "200"
-    fmt = mcaplog.read_format(path)
+    fmt = mcap.read_format(path)
     assert fmt["format"] == "carefulness.mcaplog" and fmt["format_version"] == "1"
     assert fmt["pose_topic"] == "/mocap/pose" and fmt["raw_attachment"] == "7.csv"
     assert fmt["raw_media_type"] == "text/csv" and fmt["samples_attachment"] == "carefulness.samples"
@@ -215,7 +216,7 @@ def test_metadata_content(tmp_path: Path) -> None:
 def test_valid_mcap_pose_channel(tmp_path: Path, orientation: bool) -> None:
     trial = make_trial(orientation=orientation)
     path = tmp_path / "v.mcap"
-    mcaplog.write_trial(trial, path)
+    mcap.write_trial(trial, path)
     with open(path, "rb") as f:
         reader = make_reader(f)
         summary = reader.get_summary()
@@ -241,22 +242,22 @@ def test_valid_mcap_pose_channel(tmp_path: Path, orientation: bool) -> None:
 
 def test_deterministic(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     trial = make_trial(raw=RAW_CSV)
-    mcaplog.write_trial(trial, tmp_path / "1.mcap", raw=RAW_CSV)
+    mcap.write_trial(trial, tmp_path / "1.mcap", raw=RAW_CSV)
     monkeypatch.setattr(time, "time", lambda: 2.0e9)
     monkeypatch.setattr(time, "time_ns", lambda: 2 * 10**18)
-    mcaplog.write_trial(make_trial(raw=RAW_CSV), tmp_path / "sub" / "2.mcap", raw=RAW_CSV)
+    mcap.write_trial(make_trial(raw=RAW_CSV), tmp_path / "sub" / "2.mcap", raw=RAW_CSV)
     assert (tmp_path / "1.mcap").read_bytes() == (tmp_path / "sub" / "2.mcap").read_bytes()
 
 
 def test_inconsistent_pose_channel_detected(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     trial = make_trial(n=20)
     other = trial.with_(position=trial.position + 1e-12)
-    real = mcaplog._samples_bytes
-    monkeypatch.setattr(mcaplog, "_samples_bytes", lambda tr: real(other))
-    mcaplog.write_trial(trial, tmp_path / "i.mcap")
-    with pytest.raises(mcaplog.McapLogError, match="disagrees"):
-        mcaplog.read_trial(tmp_path / "i.mcap")
-    assert mcaplog.read_trial(tmp_path / "i.mcap", verify=False) == other
+    real = mcap._samples_bytes
+    monkeypatch.setattr(mcap, "_samples_bytes", lambda tr: real(other))
+    mcap.write_trial(trial, tmp_path / "i.mcap")
+    with pytest.raises(McapFormatError, match="disagrees"):
+        mcap.read_trial(tmp_path / "i.mcap")
+    assert mcap.read_trial(tmp_path / "i.mcap", verify=False) == other
 
 
 def test_inconsistent_metadata_detected(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -264,9 +265,9 @@ def test_inconsistent_metadata_detected(tmp_path: Path, monkeypatch: pytest.Monk
     real = Trial.metadata
     with monkeypatch.context() as m:
         m.setattr(Trial, "metadata", lambda self: {**real(self), "label": "not_careful"})
-        mcaplog.write_trial(trial, tmp_path / "l.mcap")
-    with pytest.raises(mcaplog.McapLogError, match="label"):
-        mcaplog.read_trial(tmp_path / "l.mcap")
+        mcap.write_trial(trial, tmp_path / "l.mcap")
+    with pytest.raises(McapFormatError, match="label"):
+        mcap.read_trial(tmp_path / "l.mcap")
 
 
 def test_failed_write_keeps_previous_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -276,9 +277,9 @@ def test_failed_write_keeps_previous_file(tmp_path: Path, monkeypatch: pytest.Mo
     def boom(*args: object, **kwargs: object) -> None:
         raise RuntimeError("disk full")
 
-    monkeypatch.setattr(mcaplog.Writer, "add_attachment", boom)
+    monkeypatch.setattr(mcap.Writer, "add_attachment", boom)
     with pytest.raises(RuntimeError):
-        mcaplog.write_trial(make_trial(), path)
+        mcap.write_trial(make_trial(), path)
     assert path.read_bytes() == b"previous" and sorted(os.listdir(tmp_path)) == ["k.mcap"]
 
 
@@ -287,8 +288,8 @@ def test_negative_start_time_round_trips(tmp_path: Path) -> None:
     trial = make_trial(n=10)
     t = trial.t - trial.t[0] - 0.000195
     shifted = trial.with_(t=t)
-    mcaplog.write_trial(shifted, tmp_path / "neg.mcap")
-    assert mcaplog.read_trial(tmp_path / "neg.mcap") == shifted
+    mcap.write_trial(shifted, tmp_path / "neg.mcap")
+    assert mcap.read_trial(tmp_path / "neg.mcap") == shifted
 
 
 def test_bad_times_rejected(tmp_path: Path) -> None:
@@ -297,12 +298,12 @@ def test_bad_times_rejected(tmp_path: Path) -> None:
         t = trial.t.copy()
         t[3] = bad
         with pytest.raises(ValueError):
-            mcaplog.write_trial(trial.with_(t=t), tmp_path / "b.mcap")
+            mcap.write_trial(trial.with_(t=t), tmp_path / "b.mcap")
 
 
 def test_foreign_mcap_rejected(tmp_path: Path) -> None:
-    with pytest.raises(mcaplog.McapLogError, match="not a carefulness.mcaplog file"):
-        mcaplog.read_trial(_plain_mcap(tmp_path))
+    with pytest.raises(McapFormatError, match="not a carefulness.mcaplog file"):
+        mcap.read_trial(_plain_mcap(tmp_path))
 
 
 def _plain_mcap(tmp_path: Path) -> Path:
@@ -324,9 +325,9 @@ def _plain_mcap(tmp_path: Path) -> Path:
 @pytest.mark.parametrize("orientation", [True, False])
 def test_export_samples(tmp_path: Path, suffix: str, orientation: bool) -> None:
     trial = make_trial(orientation=orientation)
-    mcaplog.write_trial(trial, tmp_path / "s.mcap")
+    mcap.write_trial(trial, tmp_path / "s.mcap")
     out = tmp_path / "out" / f"s{suffix}"
-    mcaplog.export_samples(tmp_path / "s.mcap", out)
+    mcap.export_samples(tmp_path / "s.mcap", out)
     df = pl.read_csv(out) if suffix == ".csv" else pl.read_parquet(out)
     cols = ["t_s", "frame", "x_m", "y_m", "z_m"] + (["qx", "qy", "qz", "qw"] if orientation else [])
     assert df.columns == cols and df.height == trial.n_samples
@@ -336,8 +337,8 @@ def test_export_samples(tmp_path: Path, suffix: str, orientation: bool) -> None:
     np.testing.assert_array_equal(df.select(["x_m", "y_m", "z_m"]).to_numpy(), trial.position)
     if orientation:
         np.testing.assert_array_equal(df.select(["qx", "qy", "qz", "qw"]).to_numpy(), trial.orientation)
-    with pytest.raises(ValueError):
-        mcaplog.export_samples(tmp_path / "s.mcap", tmp_path / "s.json")
+    with pytest.raises(CarefulnessError, match=r"s\.json: the export must end in \.csv or \.parquet"):
+        mcap.export_samples(tmp_path / "s.mcap", tmp_path / "s.json")
 
 
 # --- Rerun ------------------------------------------------------------------------------------
@@ -347,7 +348,7 @@ def test_rerun_cli_reads_file(tmp_path: Path) -> None:
     """`rerun mcap convert` imports the file, `rerun rrd verify` accepts the result, the pose entity is there."""
     trial = make_trial(n=150, raw=RAW_CSV)
     src = tmp_path / "r.mcap"
-    mcaplog.write_trial(trial, src, raw=RAW_CSV)
+    mcap.write_trial(trial, src, raw=RAW_CSV)
     home = tmp_path / "home"
     home.mkdir()
     env = {
@@ -378,3 +379,30 @@ def test_rerun_cli_reads_file(tmp_path: Path) -> None:
     ]
     assert pose_chunks and f"with {trial.n_samples} rows" in pose_chunks[0]
     assert any("/__mcap_metadata" in line and "carefulness.trial" in line for line in printed.splitlines())
+
+
+@pytest.mark.parametrize(
+    ("content", "reason"),
+    [
+        (b"", "empty file (0 bytes), not an MCAP trial log"),
+        (b"participant,trial\np01,1\n", "not an MCAP file (it starts with b'particip'"),
+    ],
+)
+def test_not_an_mcap_file_is_named_with_its_reason(tmp_path: Path, content: bytes, reason: str) -> None:
+    path = tmp_path / "bad.mcap"
+    path.write_bytes(content)
+    for read in (mcap.read_metadata, mcap.read_trial):
+        with pytest.raises(McapFormatError) as info:
+            read(path)
+        assert str(info.value).startswith(f"{path}: {reason}")
+
+
+def test_truncated_mcap_file_is_named_with_its_reason(tmp_path: Path) -> None:
+    whole = tmp_path / "whole.mcap"
+    mcap.write_trial(make_trial(n=50, raw=RAW_CSV), whole, raw=RAW_CSV)
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(whole.read_bytes()[:300])
+    with pytest.raises(McapFormatError) as info:
+        mcap.read_trial(cut)
+    assert str(info.value).startswith(f"{cut}: truncated or corrupt MCAP file (")
+    assert "rerun the ingest that wrote it" in str(info.value)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from carefulness import atomic
+from carefulness.io import atomic
 
 
 def _leftovers(folder: Path, target: Path) -> list[str]:

@@ -59,18 +59,23 @@ Attachments (``log_time = create_time`` = time of the first sample [ns], 0 if no
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
-from collections.abc import Mapping
+import struct
+from collections.abc import Iterator, Mapping
 from pathlib import Path, PurePath
+from typing import Any
 
 import numpy as np
 from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
 from mcap import __version__ as _mcap_version
+from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import build_file_descriptor_set
 
-from carefulness.atomic import atomic_path
+from carefulness.errors import CarefulnessError, McapFormatError
+from carefulness.io.atomic import atomic_path
 from carefulness.trial import Trial, TrialId
 
 __all__ = [
@@ -81,8 +86,7 @@ __all__ = [
     "POSE_TOPIC",
     "SAMPLES_ATTACHMENT",
     "TRIAL_METADATA",
-    "McapLogError",
-    "export_samples",
+        "export_samples",
     "read_attachment",
     "read_format",
     "read_metadata",
@@ -104,10 +108,6 @@ LIBRARY = f"{FORMAT}/{FORMAT_VERSION} mcap-python/{_mcap_version}"
 
 _TEXT_SUFFIXES = {".csv", ".tsv", ".txt"}
 _MAX_T_S = (2**63 - 1) / 1e9  # log_time is an unsigned 64-bit ns count; keep int64-safe
-
-
-class McapLogError(ValueError):
-    """An .mcap file that is not a valid carefulness trial log, or is internally inconsistent."""
 
 
 def _compression() -> CompressionType:
@@ -251,15 +251,36 @@ def write_trial(
         writer.finish()
 
 
-def _metadata_records(path: str | Path) -> dict[str, dict[str, str]]:
+MAGIC = b"\x89MCAP0\r\n"
+
+
+@contextlib.contextmanager
+def _reader(path: str | Path) -> Iterator[Any]:
+    """An MCAP reader over ``path``; anything that is not a whole MCAP file is a McapFormatError.
+
+    A missing or unreadable file raises the ``OSError`` (it names the file).
+    """
     with open(path, "rb") as f:
-        reader = make_reader(f)
+        head = f.read(len(MAGIC))
+        if not head:
+            raise McapFormatError(path, "empty file (0 bytes), not an MCAP trial log; rerun the ingest that wrote it")
+        if head != MAGIC:
+            raise McapFormatError(path, f"not an MCAP file (it starts with {head[:8]!r}, not the MCAP magic)")
+        f.seek(0)
+        try:
+            yield make_reader(f)
+        except (McapError, struct.error, EOFError) as exc:
+            detail = str(exc) or type(exc).__name__
+            raise McapFormatError(path, f"truncated or corrupt MCAP file ({detail}); rerun the ingest that wrote it") from None
+
+
+def _metadata_records(path: str | Path) -> dict[str, dict[str, str]]:
+    with _reader(path) as reader:
         return {m.name: dict(m.metadata) for m in reader.iter_metadata()}
 
 
 def _attachments(path: str | Path) -> dict[str, bytes]:
-    with open(path, "rb") as f:
-        reader = make_reader(f)
+    with _reader(path) as reader:
         return {a.name: bytes(a.data) for a in reader.iter_attachments()}
 
 
@@ -267,7 +288,7 @@ def read_metadata(path: str | Path) -> dict[str, str]:
     """The ``carefulness.trial`` metadata record (:meth:`Trial.metadata`) of an .mcap file."""
     records = _metadata_records(path)
     if TRIAL_METADATA not in records:
-        raise McapLogError(f"{path}: no {TRIAL_METADATA!r} metadata record")
+        raise McapFormatError(path, f"no {TRIAL_METADATA!r} metadata record")
     return records[TRIAL_METADATA]
 
 
@@ -276,9 +297,9 @@ def read_format(path: str | Path) -> dict[str, str]:
     records = _metadata_records(path)
     fmt = records.get(FORMAT_METADATA)
     if fmt is None or fmt.get("format") != FORMAT:
-        raise McapLogError(f"{path}: not a {FORMAT} file (no {FORMAT_METADATA!r} metadata record)")
+        raise McapFormatError(path, f"not a {FORMAT} file (no {FORMAT_METADATA!r} metadata record)")
     if fmt.get("format_version") != FORMAT_VERSION:
-        raise McapLogError(f"{path}: unsupported {FORMAT} version {fmt.get('format_version')!r}")
+        raise McapFormatError(path, f"unsupported {FORMAT} version {fmt.get('format_version')!r}")
     return fmt
 
 
@@ -287,7 +308,7 @@ def read_attachment(path: str | Path) -> tuple[str, bytes]:
 
     Raises:
         LookupError: the file has no raw source attached.
-        McapLogError: the bytes do not match the metadata's ``source_sha256``.
+        McapFormatError: the bytes do not match the metadata's ``source_sha256``.
     """
     fmt = read_format(path)
     name = fmt.get("raw_attachment", "")
@@ -295,11 +316,11 @@ def read_attachment(path: str | Path) -> tuple[str, bytes]:
         raise LookupError(f"{path}: no raw source file attached")
     attachments = _attachments(path)
     if name not in attachments:
-        raise McapLogError(f"{path}: attachment {name!r} named in {FORMAT_METADATA} is missing")
+        raise McapFormatError(path, f"attachment {name!r} named in {FORMAT_METADATA} is missing")
     data = attachments[name]
     sha = read_metadata(path).get("source_sha256", "")
     if sha and hashlib.sha256(data).hexdigest() != sha.lower():
-        raise McapLogError(f"{path}: attachment {name!r} does not match source_sha256")
+        raise McapFormatError(path, f"attachment {name!r} does not match source_sha256")
     return name, data
 
 
@@ -315,12 +336,12 @@ def _trial_from(meta: Mapping[str, str], samples: bytes, where: str) -> Trial:
         }
         synthetic = {"true": True, "false": False}[meta["synthetic"]]
     except (KeyError, ValueError) as exc:
-        raise McapLogError(f"{where}: bad {TRIAL_METADATA} metadata: {exc!r}") from exc
+        raise McapFormatError(where, f"bad {TRIAL_METADATA} metadata: {exc!r}") from exc
     if kind not in ("quaternion_xyzw", "none"):
-        raise McapLogError(f"{where}: unknown orientation kind {kind!r}")
+        raise McapFormatError(where, f"unknown orientation kind {kind!r}")
     width = 8 + 8 + 24 + (32 if kind != "none" else 0)
     if n < 0 or len(samples) != n * width:
-        raise McapLogError(f"{where}: {SAMPLES_ATTACHMENT} holds {len(samples)} bytes, expected {n} x {width}")
+        raise McapFormatError(where, f"{SAMPLES_ATTACHMENT} holds {len(samples)} bytes, expected {n} x {width}")
     buf = memoryview(samples)
     t = np.frombuffer(buf[: 8 * n], dtype="<f8").astype(np.float64)
     frame = np.frombuffer(buf[8 * n : 16 * n], dtype="<i8").astype(np.int64)
@@ -349,7 +370,7 @@ def _trial_from(meta: Mapping[str, str], samples: bytes, where: str) -> Trial:
     derived = trial.metadata()
     bad = sorted(k for k in derived.keys() & meta.keys() if derived[k] != meta[k])
     if bad:
-        raise McapLogError(f"{where}: {TRIAL_METADATA} metadata inconsistent in {bad}")
+        raise McapFormatError(where, f"{TRIAL_METADATA} metadata inconsistent in {bad}")
     return trial
 
 
@@ -362,30 +383,29 @@ def _check_poses(path: str | Path, trial: Trial) -> None:
     got = np.empty((n, 7), dtype=np.float64)
     k = 0
     msg = PoseInFrame()
-    with open(path, "rb") as f:
-        reader = make_reader(f)
+    with _reader(path) as reader:
         for schema, channel, message in reader.iter_messages(topics=[POSE_TOPIC], log_time_order=True):
             if schema is None or schema.name != POSE_SCHEMA or channel.message_encoding != "protobuf":
-                raise McapLogError(f"{path}: {POSE_TOPIC} is not {POSE_SCHEMA} in protobuf")
+                raise McapFormatError(path, f"{POSE_TOPIC} is not {POSE_SCHEMA} in protobuf")
             if k >= n:
-                raise McapLogError(f"{path}: more pose messages than the {n} samples")
+                raise McapFormatError(path, f"more pose messages than the {n} samples")
             msg.ParseFromString(message.data)
             stamp = msg.timestamp.seconds * 1_000_000_000 + msg.timestamp.nanos
             if msg.frame_id != FRAME_ID or message.log_time != stamp or message.publish_time != stamp:
-                raise McapLogError(f"{path}: pose message {k} has frame {msg.frame_id!r} or inconsistent times")
+                raise McapFormatError(path, f"pose message {k} has frame {msg.frame_id!r} or inconsistent times")
             p, q = msg.pose.position, msg.pose.orientation
             got_ns[k] = stamp
             got[k] = (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
             k += 1
     if k != n:
-        raise McapLogError(f"{path}: {k} pose messages for {n} samples")
+        raise McapFormatError(path, f"{k} pose messages for {n} samples")
     if trial.orientation is not None:
         quat = trial.orientation[order]
     else:
         quat = np.broadcast_to(np.array([0.0, 0.0, 0.0, 1.0]), (n, 4))
     want = np.concatenate([trial.position[order], quat], axis=1)
     if not (np.array_equal(got_ns, ns[order]) and np.array_equal(got, want, equal_nan=True)):
-        raise McapLogError(f"{path}: the pose channel disagrees with {SAMPLES_ATTACHMENT}")
+        raise McapFormatError(path, f"the pose channel disagrees with {SAMPLES_ATTACHMENT}")
 
 
 def read_trial(path: str | Path, verify: bool = True) -> Trial:
@@ -401,21 +421,21 @@ def read_trial(path: str | Path, verify: bool = True) -> Trial:
             same places).
 
     Raises:
-        McapLogError: not a carefulness trial log, or inconsistent.
+        McapFormatError: not a carefulness trial log, or inconsistent.
     """
     read_format(path)
     meta = read_metadata(path)
     attachments = _attachments(path)
     if SAMPLES_ATTACHMENT not in attachments:
-        raise McapLogError(f"{path}: no {SAMPLES_ATTACHMENT!r} attachment")
+        raise McapFormatError(path, f"no {SAMPLES_ATTACHMENT!r} attachment")
     trial = _trial_from(meta, attachments[SAMPLES_ATTACHMENT], str(path))
     if verify:
         try:
             _check_poses(path, trial)
         except ValueError as exc:
-            if isinstance(exc, McapLogError):
+            if isinstance(exc, McapFormatError):
                 raise
-            raise McapLogError(f"{path}: {exc}") from exc
+            raise McapFormatError(path, f"{exc}") from exc
     return trial
 
 
@@ -431,7 +451,7 @@ def export_samples(path_mcap: str | Path, out_path: str | Path) -> None:
     out_path = Path(out_path)
     suffix = out_path.suffix.lower()
     if suffix not in (".csv", ".parquet"):
-        raise ValueError(f"{out_path}: export format must be .csv or .parquet")
+        raise CarefulnessError("the export must end in .csv or .parquet", path=out_path)
     trial = read_trial(path_mcap)
     columns: dict[str, np.ndarray] = {
         "t_s": trial.t,

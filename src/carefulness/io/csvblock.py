@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from carefulness.io.errors import LogFormatError
+from carefulness.errors import LogFormatError
 
 _NUMBER = re.compile(rb"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 _NAN_INF = re.compile(rb"[+-]?(?:nan|inf|infinity|1\.#inf|1\.#ind|1\.#qnan)", re.IGNORECASE)
