@@ -10,7 +10,7 @@ import polars as pl
 import pytest
 from scipy import stats
 
-from carefulness import figures
+from carefulness.figures import motion as figures
 from carefulness.ds import SEDS
 from carefulness.trial import LABELS
 
