@@ -1,4 +1,4 @@
-"""The `carefulness` command line, run as the workflow runs it: a subprocess of the venv's executable.
+"""The user tools of the `carefulness` command line (ingest, inspect, export), run as a user runs them: a subprocess.
 
 Each command starts Python with the scientific stack (about a second), so the
 independent commands run concurrently in two module-scoped batches (the
@@ -114,9 +114,7 @@ def test_help_lists_commands(w) -> None:
 
     names = [c.name or c.callback.__name__.replace("_", "-") for c in app.registered_commands]
     names += [g.name for g in app.registered_groups]
-    required = {"ingest", "ingest-participant", "inspect", "export", "kinematics", "collect", "fit", "figure",
-                "train-set", "replay", "report-classifiers", "synth", "bench"}
-    assert required <= set(names)
+    assert set(names) == {"ingest", "inspect", "export", "synth", "robot", "stage", "bench"}
     for name in names:
         assert f" {name} " in res.stdout, name
 

@@ -61,9 +61,10 @@ from typing import Any, Iterable
 import numpy as np
 from numpy.typing import NDArray
 
-from ..ds.lasa import SHAPES, Demo, load_shape
-from ..ds.rollout import rollout
-from ..ds.seds import SEDS, select_n_components_bic
+from carefulness.ds.lasa import SHAPES, Demo, load_shape
+from carefulness.ds.rollout import rollout
+from carefulness.ds.seds import SEDS, select_n_components_bic
+from carefulness.progress import progress
 
 #: Original SEDS on this split (MSE objective, K by BIC, 10 repetitions), as given.
 REFERENCE = {
@@ -261,7 +262,11 @@ def run(
         for name in shapes
     ]
     if n_jobs == 1:
-        rows = [_shape_row(*a) for a in args]
+        with progress("lasa", len(args)) as bar:
+            rows = []
+            for a in args:
+                rows.append(_shape_row(*a))
+                bar.advance(f"{a[0]} (seed {a[3]})")
     else:
         from joblib import Parallel, delayed
 

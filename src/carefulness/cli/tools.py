@@ -1,0 +1,97 @@
+"""The commands a user runs by hand: ingest one file, inspect or export a trial log, write the demo cohort."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from carefulness.cli.common import ConfigOpt, SettingsOpt, echo, load_config
+
+__all__ = ["app"]
+
+app = typer.Typer()
+
+
+@app.command()
+def ingest(
+    file: Annotated[Path, typer.Argument(help="A log file: Motive CSV export, legacy per-trial CSV or C3D.")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="The MCAP trial log to write.")],
+    body: Annotated[Optional[str], typer.Option(help="The tracked rigid body or marker (default: the config's, by task).")] = None,
+    participant: Annotated[Optional[str], typer.Option(help="The participant, if the path does not follow the logs/ layout.")] = None,
+    object: Annotated[Optional[str], typer.Option("--object", help="The object (cup) handled.")] = None,
+    condition: Annotated[Optional[str], typer.Option(help="The condition folder name (empty, full, half).")] = None,
+    trial: Annotated[Optional[str], typer.Option(help="The trial's name.")] = None,
+    task: Annotated[str, typer.Option(help="The task (handover or pick-place); picks the tracked body from the config.")] = "handover",
+    config: ConfigOpt = None,
+    settings: SettingsOpt = None,
+) -> None:
+    """Read one log file, validate it, and write it as an MCAP trial log."""
+    from carefulness.config import get
+    from carefulness.errors import CarefulnessError
+    from carefulness.io import mcap, read_trial
+    from carefulness.io.layout import identity_from_path
+    from carefulness.pipeline.ingest import reader_limits
+    from carefulness.trial import TrialId
+
+    cfg = load_config(config, settings)
+    ident = identity_from_path(file)
+    given = [participant, object, condition, trial]
+    if any(v is not None for v in given):
+        if ident is None and not all(v is not None for v in given):
+            raise CarefulnessError(
+                "give all of --participant --object --condition --trial (the path does not follow the logs/ layout)",
+                path=file)
+        base = ident or TrialId("", "", "", "")
+        ident = TrialId(participant or base.participant, object or base.object, condition or base.condition,
+                        trial or base.trial)
+    if ident is None:
+        raise CarefulnessError("path does not follow <participant>/<object>/<condition>/<trial>.<ext>; "
+                               "give --participant --object --condition --trial", path=file)
+    if body is None:
+        body = get(cfg, f"tasks.{task}.body")
+    tr = read_trial(file, body=body, identity=ident, task=task, **reader_limits(cfg))
+    mcap.write_trial(tr, output, raw=file.read_bytes(), raw_name=file.name)
+    echo(f"{output}: {tr.n_samples} samples at {tr.rate_hz:g} Hz, body {tr.body!r}, label {tr.label}")
+
+
+@app.command()
+def inspect(file: Annotated[Path, typer.Argument(help="An MCAP trial log (results/mcap/...).")]) -> None:
+    """Print an MCAP trial log's metadata as JSON."""
+    from carefulness.io import mcap
+
+    echo(json.dumps(mcap.read_metadata(file), indent=2, sort_keys=True, ensure_ascii=False))
+
+
+@app.command()
+def export(
+    file: Annotated[Path, typer.Argument(help="An MCAP trial log (results/mcap/...).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="The table to write: .csv or .parquet.")],
+) -> None:
+    """Write a trial's samples in SI units (time, position, orientation) as CSV or Parquet."""
+    from carefulness.errors import CarefulnessError
+    from carefulness.io import mcap
+
+    if output.suffix.lower() not in (".csv", ".parquet"):
+        raise CarefulnessError("the output must end in .csv or .parquet", path=output)
+    mcap.export_samples(file, output)
+    echo(f"{output}")
+
+
+@app.command()
+def synth(
+    out: Annotated[Path, typer.Option("-o", "--out", help="The folder to write the demo cohort to.")] = Path("logs"),
+    seed: Annotated[Optional[int], typer.Option(help="The cohort's seed (default: the config's seed).")] = None,
+    config: ConfigOpt = None,
+) -> None:
+    """Write the synthetic demo cohort (virtual participants), byte for byte from a seed."""
+    from carefulness.synth import generate
+
+    if seed is None:
+        from carefulness.config import get
+
+        seed = int(get(load_config(config, None), "seed"))
+    paths = generate(out, seed=seed)
+    echo(f"{out}: {len(paths)} files written (synthetic cohort, seed {seed})")

@@ -1,0 +1,160 @@
+"""Reports (``workflow/rules/reports.smk``): every figure, table and ``summary.md`` under ``results/report/``.
+
+* :func:`fig2`, :func:`fig4`: the motion data and the learned models.
+* :func:`classifier_report`: predictions.csv, Fig. 5, Fig. 6, anticipation, calibration, decisions, groups.
+* :func:`robot_report`: Table I, the robot outcomes, Fig. 3 (from the rule graph) and Fig. 7.
+* :func:`summary`: ``summary.md`` from the report tables and the model files.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import polars as pl
+
+from carefulness.config import get
+from carefulness.figures import beliefs as belief_figures
+from carefulness.figures import motion as motion_figures
+from carefulness.figures.pipeline import rulegraph_figure
+from carefulness.figures.setup import render_setup
+from carefulness.io.modelfile import load_model, read_provenance
+from carefulness.io.tables import (
+    concat_parquet,
+    empty_frame,
+    polars_schema,
+    read_csv,
+    read_parquet,
+    write_csv,
+    write_text,
+)
+from carefulness.report import summary as summary_text
+from carefulness.report import tables
+from carefulness.schema import PREDICTIONS, SUMMARY, TRIAL_KEY, TRIALS, names
+from carefulness.split import TRAIN, split_expr
+from carefulness.trial import LABELS
+
+__all__ = ["classifier_report", "fig2", "fig4", "load_replays", "read_predictions", "robot_report", "summary"]
+
+
+def fig2(summary_path: Path, cfg: dict[str, Any], out: Path, table: Path | None = None) -> None:
+    """Fig. 2 (duration and peak speed by condition, handovers) as ``<out>.png/.svg``; its numbers to ``table``."""
+    summ = read_parquet(summary_path, names(SUMMARY)).with_columns(split_expr(cfg))
+    synthetic = bool(summ["synthetic"].any())
+    data = summ.filter((pl.col("task") == "handover") & pl.col("label").is_in(list(LABELS)))
+    stats = motion_figures.fig2(data, out, synthetic)
+    if table is not None:
+        write_csv(stats, table)
+
+
+def fig4(trials: Path, summary_path: Path, models: Path, cfg: dict[str, Any], out: Path) -> None:
+    """Fig. 4 (the training demonstrations in (x, xdot) with the learned models) as ``<out>.png/.svg``."""
+    summ = read_parquet(summary_path, names(SUMMARY))
+    synthetic = bool(summ["synthetic"].any())
+    fitted = {label: load_model(Path(models) / f"{label}.json") for label in LABELS}
+    steps = read_parquet(trials, names(TRIALS)).with_columns(split_expr(cfg))
+    steps = steps.filter((pl.col("split") == TRAIN) & pl.col("label").is_in(list(LABELS)))
+    motion_figures.fig4(steps, fitted, out, synthetic)
+
+
+def load_replays(replay_dirs: list[Path]) -> dict[tuple[str, str, str, str], pl.DataFrame]:
+    """Every per-trial replay table under the given per-participant folders, by trial key."""
+    out = {}
+    for d in sorted(Path(p) for p in replay_dirs):
+        for f in sorted(d.glob("*/*/*.parquet")):
+            out[(d.name, f.parent.parent.name, f.parent.name, f.stem)] = read_parquet(f)
+    return out
+
+
+def read_predictions(paths: list[Path]) -> pl.DataFrame:
+    """The per-participant prediction tables as one frame, sorted by trial and classifier."""
+    return concat_parquet(paths, empty=empty_frame(PREDICTIONS), required=names(PREDICTIONS)).sort(
+        [*TRIAL_KEY, "classifier"]
+    )
+
+
+def classifier_report(predictions: list[Path], replay_dirs: list[Path], out_dir: Path) -> dict[str, Any]:
+    """Fig. 5, Fig. 6, the anticipation curve, group tables and predictions.csv under ``out_dir``."""
+    out_dir = Path(out_dir)
+    pred = read_predictions(predictions)
+    synthetic = bool(pred["synthetic"].any()) if pred.height else False
+    replays = load_replays(replay_dirs)
+    write_csv(pred, out_dir / "predictions.csv")
+    write_csv(pl.DataFrame(tables.confusion_rows(pred)), out_dir / "confusion.csv")
+    write_text(out_dir / "confusion.md", tables.confusion_markdown(pred, synthetic))
+    belief_figures.confusion_figure(pred, out_dir / "figures" / "fig6_confusion", synthetic)
+    belief_figures.fig5(replays, pred, out_dir / "figures" / "fig5_beliefs", synthetic)
+    curve = tables.anticipation(replays, pred)
+    write_csv(curve, out_dir / "anticipation.csv")
+    belief_figures.anticipation_figure(curve, out_dir / "figures" / "anticipation", synthetic)
+    scores, reliability = tables.calibration_table(pred)
+    write_csv(scores, out_dir / "calibration.csv")
+    write_csv(reliability, out_dir / "reliability.csv")
+    write_csv(tables.decision_table(pred), out_dir / "decisions.csv")
+    write_csv(tables.group_table(pred, "participant"), out_dir / "by_participant.csv")
+    write_csv(tables.group_table(pred, "object"), out_dir / "by_object.csv")
+    return {"n_trials": pred.height // 3, "synthetic": synthetic}
+
+
+def robot_report(
+    predictions: list[Path], outcomes: list[Path], cfg: dict[str, Any], out_dir: Path, rulegraph: Path | None = None
+) -> dict[str, Any]:
+    """Table I, the outcome table, Fig. 3 (from a rule-graph DOT file) and Fig. 7 under ``out_dir``."""
+    out_dir = Path(out_dir)
+    pred = read_predictions(predictions)
+    synthetic = bool(pred["synthetic"].any()) if pred.height else False
+    chooser = str(get(cfg, "robot.classifier"))
+    t1, t1md = tables.table_i(pred, chooser, synthetic)
+    write_csv(t1, out_dir / "table1.csv")
+    write_text(out_dir / "table1.md", t1md)
+    outc = concat_parquet(outcomes)
+    if outc.height:
+        outc = outc.sort(list(TRIAL_KEY))
+    write_csv(outc, out_dir / "robot_outcomes.csv")
+    table = tables.outcome_table(outc)
+    write_csv(table, out_dir / "outcomes.csv")
+    write_text(out_dir / "outcomes.md", tables.outcome_markdown(table, synthetic))
+    if rulegraph is not None:
+        rulegraph_figure(Path(rulegraph).read_text(encoding="utf-8"), out_dir / "figures" / "fig3_pipeline")
+    render_setup(out_dir / "figures" / "fig7_setup")
+    return {"synthetic": synthetic, "n_trials": outc.height}
+
+
+def summary(results: Path, logs: str, out: Path) -> None:
+    """``summary.md``: every headline number of the paper beside ours (reads the report tables)."""
+    results = Path(results)
+    rep = results / "report"
+    pred = read_csv(rep / "predictions.csv", names(PREDICTIONS), schema_overrides=polars_schema(PREDICTIONS))
+    synthetic = bool(pred["synthetic"].any()) if pred.height else False
+    models = {}
+    for label in LABELS:
+        doc = read_provenance(results / "models" / f"{label}.json")
+        prov = doc.get("provenance", {})
+        models[label] = {
+            "n_components": doc["estimator_params"]["n_components"],
+            "objective": doc["estimator_params"]["objective"],
+            "n_trials": prov.get("n_trials"),
+            "n_samples": prov.get("n_samples"),
+        }
+    decisions = (
+        pred.group_by("classifier")
+        .agg(pl.col("decision_step").median().alias("median_step"),
+             pl.col("decision_time_s").median().alias("median_time_s"))
+        .sort("classifier")
+    )
+    rejected = read_csv(results / "ingest" / "rejected.tsv", separator="\t", infer_schema=False)
+    text = summary_text.summary_markdown(
+        synthetic=synthetic,
+        data_source=f"{'the synthetic demo cohort in ' if synthetic else ''}{logs}/",
+        n_trials=pred.height // 3,
+        n_rejected=rejected.height,
+        fig2=read_csv(rep / "fig2_duration_speed.csv"),
+        confusion_rows_=read_csv(rep / "confusion.csv"),
+        table1=read_csv(rep / "table1.csv"),
+        outcomes=read_csv(rep / "outcomes.csv"),
+        anticipation_=read_csv(rep / "anticipation.csv"),
+        models=models,
+        decisions=decisions,
+        calibration=read_csv(rep / "calibration.csv"),
+    )
+    write_text(out, text)
