@@ -16,7 +16,8 @@ include: "workflow/rules/ingest.smk"
 include: "workflow/rules/kinematics.smk"
 include: "workflow/rules/models.smk"
 include: "workflow/rules/replay.smk"
-include: "workflow/rules/report.smk"
+include: "workflow/rules/robot.smk"
+include: "workflow/rules/reports.smk"
 
 
 localrules:

@@ -27,7 +27,7 @@ def _code_version():
     for f in sorted(src.rglob("*")):
         rel = f.relative_to(src)
         # The benchmarks and the cohort generator are not part of any job.
-        if rel.parts[0] == "bench" or rel.name == "synth.py":
+        if rel.parts[0] in ("bench", "synth"):
             continue
         if f.is_file() and f.suffix in (".py", ".yaml") and "__pycache__" not in f.parts:
             h.update(rel.as_posix().encode())

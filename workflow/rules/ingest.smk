@@ -18,8 +18,10 @@ rule ingest:
         ENV
     log:
         f"{RESULTS}/logs/ingest/{{participant}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/ingest/{{participant}}.tsv"
     shell:
-        "carefulness ingest-participant {wildcards.participant:q} --logs {params.logs:q} "
+        "carefulness stage ingest {wildcards.participant:q} --logs {params.logs:q} "
         "--task {params.task} {params.synthetic} "
         "--out-dir {output.mcap:q} --manifest {output.manifest:q} "
         "--settings {params.settings} > {log:q} 2>&1"

@@ -1,4 +1,5 @@
-# Kinematics: segment the reach, de-glitch, smooth, and compute x and xdot.
+# Kinematics: segment the reach, de-glitch, smooth, and compute x and xdot;
+# then merge every participant's tables and list every rejected file.
 
 
 rule kinematics:
@@ -16,8 +17,10 @@ rule kinematics:
         ENV
     log:
         f"{RESULTS}/logs/kinematics/{{participant}}.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/kinematics/{{participant}}.tsv"
     shell:
-        "carefulness kinematics {input.manifest:q} --steps {output.steps:q} "
+        "carefulness stage kinematics {input.manifest:q} --steps {output.steps:q} "
         "--summary {output.summary:q} --manifest {output.manifest:q} "
         "--settings {params.settings} > {log:q} 2>&1"
 
@@ -47,7 +50,9 @@ rule trials:
         ENV
     log:
         f"{RESULTS}/logs/trials.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/trials.tsv"
     shell:
-        "carefulness collect {params.inputs} "
+        "carefulness stage collect {params.inputs} "
         "--trials {output.trials:q} --trial-summary {output.summary:q} "
         "--rejected {output.rejected:q} > {log:q} 2>&1"

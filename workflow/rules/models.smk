@@ -1,5 +1,26 @@
-# Models: one SEDS dynamical system per label, fitted on the training split;
-# Fig. 2 (the data) and Fig. 4 (the data with the learned models).
+# Models: the training set, one SEDS dynamical system per label fitted on it,
+# and the evidence for the settings (model selection, the classifier sweep),
+# all from the training split only.
+
+TRAIN_PARTICIPANTS = [p for p in config["split"]["train"]["participants"] if p in PARTICIPANT_IDS]
+
+
+rule train_set:
+    input:
+        steps=expand(f"{RESULTS}/kinematics/{{participant}}.parquet", participant=TRAIN_PARTICIPANTS),
+    output:
+        train=f"{RESULTS}/train.parquet",
+    params:
+        code=CODE_VERSION,
+        settings=settings("split"),
+    conda:
+        ENV
+    log:
+        f"{RESULTS}/logs/train_set.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/train_set.tsv"
+    shell:
+        "carefulness stage train-set {input.steps:q} -o {output.train:q} --settings {params.settings} > {log:q} 2>&1"
 
 
 rule fit:
@@ -16,53 +37,11 @@ rule fit:
         ENV
     log:
         f"{RESULTS}/logs/fit.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/fit.tsv"
     shell:
-        "carefulness fit {input.trials:q} --out-dir {params.out_dir:q} "
+        "carefulness stage fit {input.trials:q} --out-dir {params.out_dir:q} "
         "--settings {params.settings} > {log:q} 2>&1"
-
-
-rule fig2:
-    input:
-        trials=f"{RESULTS}/trials.parquet",
-        summary=f"{RESULTS}/trial_summary.parquet",
-    output:
-        png=report(f"{RESULTS}/report/figures/fig2_duration_speed.png", caption="../report/fig2.rst", category="Figures"),
-        svg=f"{RESULTS}/report/figures/fig2_duration_speed.svg",
-        table=report(f"{RESULTS}/report/fig2_duration_speed.csv", caption="../report/fig2.rst", category="Tables"),
-    params:
-        code=CODE_VERSION,
-        stem=stem_of("png"),
-        settings=settings("split"),
-    conda:
-        ENV
-    log:
-        f"{RESULTS}/logs/fig2.log",
-    shell:
-        "carefulness figure fig2 --trials {input.trials:q} --summary {input.summary:q} "
-        "--out {params.stem:q} --table {output.table:q} --settings {params.settings} > {log:q} 2>&1"
-
-
-rule fig4:
-    input:
-        trials=f"{RESULTS}/train.parquet",
-        summary=f"{RESULTS}/trial_summary.parquet",
-        not_careful=f"{RESULTS}/models/not_careful.json",
-        careful=f"{RESULTS}/models/careful.json",
-    output:
-        png=report(f"{RESULTS}/report/figures/fig4_models.png", caption="../report/fig4.rst", category="Figures"),
-        svg=f"{RESULTS}/report/figures/fig4_models.svg",
-    params:
-        code=CODE_VERSION,
-        stem=stem_of("png"),
-        models=parent_of("careful"),
-        settings=settings("split"),
-    conda:
-        ENV
-    log:
-        f"{RESULTS}/logs/fig4.log",
-    shell:
-        "carefulness figure fig4 --trials {input.trials:q} --summary {input.summary:q} "
-        "--models {params.models:q} --out {params.stem:q} --settings {params.settings} > {log:q} 2>&1"
 
 
 rule model_selection:
@@ -77,5 +56,29 @@ rule model_selection:
         ENV
     log:
         f"{RESULTS}/logs/model_selection.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/model_selection.tsv"
     shell:
-        "carefulness model-selection {input.train:q} -o {output.table:q} --settings {params.settings} > {log:q} 2>&1"
+        "carefulness stage model-selection {input.train:q} -o {output.table:q} --settings {params.settings} > {log:q} 2>&1"
+
+
+rule sweep:
+    input:
+        train=f"{RESULTS}/train.parquet",
+        not_careful=f"{RESULTS}/models/not_careful.json",
+        careful=f"{RESULTS}/models/careful.json",
+    output:
+        sweep=report(f"{RESULTS}/report/classifier_sweep.csv", caption="../report/sweep.rst", category="Tables"),
+    params:
+        code=CODE_VERSION,
+        models=parent_of("careful"),
+        settings=settings("split", "classifier"),
+    conda:
+        ENV
+    log:
+        f"{RESULTS}/logs/sweep.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/sweep.tsv"
+    shell:
+        "carefulness stage sweep --models {params.models:q} --train {input.train:q} -o {output.sweep:q} "
+        "--settings {params.settings} > {log:q} 2>&1"

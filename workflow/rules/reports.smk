@@ -1,10 +1,95 @@
-# Report: Table I, the robot outcomes, Fig. 3 (the rule graph), Fig. 7 (the
-# setup), and summary.md with every headline number beside the paper's.
+# Reports: Fig. 2 and Fig. 4 (the data and the models), the classifier reports
+# (Fig. 5, Fig. 6, anticipation), Table I and the robot outcomes, Fig. 3 (the
+# rule graph), Fig. 7 (the setup), and summary.md with every headline number
+# beside the paper's.
+
+
+rule fig2:
+    input:
+        summary=f"{RESULTS}/trial_summary.parquet",
+    output:
+        png=report(f"{RESULTS}/report/figures/fig2_duration_speed.png", caption="../report/fig2.rst", category="Figures"),
+        svg=f"{RESULTS}/report/figures/fig2_duration_speed.svg",
+        table=report(f"{RESULTS}/report/fig2_duration_speed.csv", caption="../report/fig2.rst", category="Tables"),
+    params:
+        code=CODE_VERSION,
+        stem=stem_of("png"),
+        settings=settings("split"),
+    conda:
+        ENV
+    log:
+        f"{RESULTS}/logs/fig2.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/fig2.tsv"
+    shell:
+        "carefulness stage fig2 --summary {input.summary:q} "
+        "--out {params.stem:q} --table {output.table:q} --settings {params.settings} > {log:q} 2>&1"
+
+
+rule fig4:
+    input:
+        trials=f"{RESULTS}/train.parquet",
+        summary=f"{RESULTS}/trial_summary.parquet",
+        not_careful=f"{RESULTS}/models/not_careful.json",
+        careful=f"{RESULTS}/models/careful.json",
+    output:
+        png=report(f"{RESULTS}/report/figures/fig4_models.png", caption="../report/fig4.rst", category="Figures"),
+        svg=f"{RESULTS}/report/figures/fig4_models.svg",
+    params:
+        code=CODE_VERSION,
+        stem=stem_of("png"),
+        models=parent_of("careful"),
+        settings=settings("split"),
+    conda:
+        ENV
+    log:
+        f"{RESULTS}/logs/fig4.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/fig4.tsv"
+    shell:
+        "carefulness stage fig4 --trials {input.trials:q} --summary {input.summary:q} "
+        "--models {params.models:q} --out {params.stem:q} --settings {params.settings} > {log:q} 2>&1"
+
+
+rule report_classifiers:
+    input:
+        predictions=expand(f"{RESULTS}/predictions/{{participant}}.parquet", participant=PARTICIPANT_IDS),
+        replay=expand(f"{RESULTS}/replay/{{participant}}", participant=PARTICIPANT_IDS),
+    output:
+        predictions=report(f"{RESULTS}/report/predictions.csv", caption="../report/predictions.rst", category="Tables"),
+        confusion=report(f"{RESULTS}/report/confusion.md", caption="../report/fig6.rst", category="Tables"),
+        confusion_csv=f"{RESULTS}/report/confusion.csv",
+        fig6=report(f"{RESULTS}/report/figures/fig6_confusion.png", caption="../report/fig6.rst", category="Figures"),
+        fig6_svg=f"{RESULTS}/report/figures/fig6_confusion.svg",
+        fig5=report(f"{RESULTS}/report/figures/fig5_beliefs.png", caption="../report/fig5.rst", category="Figures"),
+        fig5_svg=f"{RESULTS}/report/figures/fig5_beliefs.svg",
+        anticipation=report(f"{RESULTS}/report/anticipation.csv", caption="../report/anticipation.rst", category="Tables"),
+        anticipation_png=report(f"{RESULTS}/report/figures/anticipation.png", caption="../report/anticipation.rst", category="Figures"),
+        anticipation_svg=f"{RESULTS}/report/figures/anticipation.svg",
+        calibration=report(f"{RESULTS}/report/calibration.csv", caption="../report/calibration.rst", category="Tables"),
+        reliability=f"{RESULTS}/report/reliability.csv",
+        decisions=report(f"{RESULTS}/report/decisions.csv", caption="../report/decisions.rst", category="Tables"),
+        by_participant=report(f"{RESULTS}/report/by_participant.csv", caption="../report/groups.rst", category="Tables"),
+        by_object=report(f"{RESULTS}/report/by_object.csv", caption="../report/groups.rst", category="Tables"),
+    params:
+        code=CODE_VERSION,
+        inputs=lambda w, input: repeat_option("--predictions", input.predictions)
+        + " "
+        + repeat_option("--replay", input.replay),
+        out_dir=parent_of("predictions"),
+    conda:
+        ENV
+    log:
+        f"{RESULTS}/logs/report_classifiers.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/report_classifiers.tsv"
+    shell:
+        "carefulness stage report-classifiers {params.inputs} --out-dir {params.out_dir:q} > {log:q} 2>&1"
 
 
 rule rulegraph:
     output:
-        dot=f"{RESULTS}/report/rulegraph.dot",
+        dot=temp(f"{RESULTS}/report/rulegraph.dot"),
     params:
         code=CODE_VERSION,
         snakefile=workflow.main_snakefile,
@@ -45,8 +130,10 @@ rule report_robot:
         ENV
     log:
         f"{RESULTS}/logs/report_robot.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/report_robot.tsv"
     shell:
-        "carefulness report-robot {params.inputs} --rulegraph {input.rulegraph:q} "
+        "carefulness stage report-robot {params.inputs} --rulegraph {input.rulegraph:q} "
         "--out-dir {params.out_dir:q} --settings {params.settings} > {log:q} 2>&1"
 
 
@@ -72,5 +159,7 @@ rule summary:
         ENV
     log:
         f"{RESULTS}/logs/summary.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/summary.tsv"
     shell:
-        "carefulness summary --results {params.results:q} --logs {params.logs:q} -o {output.summary:q} > {log:q} 2>&1"
+        "carefulness stage summary --results {params.results:q} --logs {params.logs:q} -o {output.summary:q} > {log:q} 2>&1"
