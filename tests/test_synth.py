@@ -17,7 +17,8 @@ from carefulness import synth
 
 ROOT = Path(__file__).resolve().parents[1]
 LOGS = ROOT / "logs"
-FIXTURE = ROOT.parent / "shared" / "fixtures" / "motive" / "take_format_1.21_meters.csv"
+# A real Motive 1.21 export (licence beside it), copied into the project: tests never read ../shared/.
+FIXTURE = ROOT / "tests" / "fixtures" / "motive" / "take_format_1.21_meters.csv"
 
 
 def _sha(path: Path) -> str:
@@ -105,7 +106,7 @@ def _motive_header(path: Path) -> list[list[str]]:
 
 def test_motive_layout_like_the_real_export(fresh: tuple[Path, list[Path]]) -> None:
     out, _ = fresh
-    real = _motive_header(FIXTURE) if FIXTURE.exists() else None
+    real = _motive_header(FIXTURE)
     formats = Counter()
     for spec in synth.plan():
         if not spec.fmt.startswith("motive") or spec.relpath in synth.EXPECTED_REJECTS:
@@ -128,8 +129,7 @@ def test_motive_layout_like_the_real_export(fresh: tuple[Path, list[Path]]) -> N
             assert h[6][:2] == ["Frame", "Time (Seconds)"]
         else:
             assert all(r[:2] == ["", ""] for r in h[2:5]) and h[6][:2] == ["Frame", "Time"]
-            if real is not None:
-                assert [k for k in head] == real[0][0::2]
+            assert [k for k in head] == real[0][0::2]
         assert h[5][:2] == ["", ""]
         cols = [i for i in range(n) if h[2][i] == "Rigid Body" and h[3][i] == spec.body]
         assert [h[5][i] for i in cols] == ["Rotation"] * 4 + ["Position"] * 3 + [h[5][cols[-1]]]
