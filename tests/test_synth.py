@@ -42,9 +42,9 @@ def truths() -> list[synth.TrialTruth]:
 
 def test_committed_logs_are_the_generators_output(fresh: tuple[Path, list[Path]]) -> None:
     out, paths = fresh
-    assert LOGS.is_dir(), "logs/ is missing: run `uv run python -m carefulness.synth logs`"
+    assert LOGS.is_dir(), "logs/ is missing: run `carefulness synth --out logs`"
     got, want = _tree(out), _tree(LOGS)
-    assert sorted(got) == sorted(want), "file sets differ: regenerate logs/ with carefulness.synth"
+    assert sorted(got) == sorted(want), "file sets differ: regenerate logs/ with `carefulness synth --out logs`"
     diff = [k for k in got if got[k] != want[k]]
     assert not diff, f"{len(diff)} files differ from a fresh generation, e.g. {diff[:5]}"
     assert sorted(p.relative_to(out).as_posix() for p in paths) == sorted(got)

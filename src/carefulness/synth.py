@@ -947,17 +947,3 @@ def _readme(truths: list[TrialTruth], seed: int) -> str:
       "regenerate (the tests compare every file's SHA-256 with a fresh generation).\n")
     return b.getvalue()
 
-
-def main(argv: list[str] | None = None) -> None:
-    import argparse
-
-    ap = argparse.ArgumentParser(description="Write the SYNTHETIC demo cohort.")
-    ap.add_argument("out", nargs="?", default="logs")
-    ap.add_argument("--seed", type=int, default=SEED)
-    a = ap.parse_args(argv)
-    paths = generate(a.out, a.seed)
-    print(f"wrote {len(paths)} files under {a.out}")
-
-
-if __name__ == "__main__":
-    main()
