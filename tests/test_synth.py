@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 from carefulness import synth
+from carefulness.synth import cohort, defects, motion
 
 ROOT = Path(__file__).resolve().parents[1]
 LOGS = ROOT / "logs"
@@ -37,7 +38,7 @@ def fresh(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, list[Path]]:
 
 @pytest.fixture(scope="module")
 def truths() -> list[synth.TrialTruth]:
-    return synth.cohort(synth.SEED)
+    return synth.ground_truth(synth.SEED)
 
 
 def test_committed_logs_are_the_generators_output(fresh: tuple[Path, list[Path]]) -> None:
@@ -54,8 +55,8 @@ def test_same_seed_same_bytes_other_seed_other_bytes(tmp_path: Path, fresh: tupl
     out, _ = fresh
     some = [s for s in synth.plan() if s.trial == 1 and s.condition == "full"][:6]
     for spec in some:
-        synth._write_one(spec, tmp_path / "again", synth.SEED)
-        synth._write_one(spec, tmp_path / "other", synth.SEED + 1)
+        synth.write_file(spec, tmp_path / "again", synth.SEED)
+        synth.write_file(spec, tmp_path / "other", synth.SEED + 1)
         assert _sha(tmp_path / "again" / spec.relpath) == _sha(out / spec.relpath)
         assert _sha(tmp_path / "other" / spec.relpath) != _sha(out / spec.relpath)
 
@@ -182,7 +183,7 @@ def test_intended_rejects_are_there(fresh: tuple[Path, list[Path]]) -> None:
     col = [i for i in range(len(h)) if h[i] == "wrist"][4]
     empty = np.array([r.split(",")[col] == "" for r in gap[7:-1]])
     runs = np.diff(np.flatnonzero(np.diff(np.concatenate([[0], empty.astype(int), [0]]))))[::2]
-    assert runs.max() / synth.RATE_HZ > 3 * synth.MAX_GAP_S
+    assert runs.max() / motion.RATE_HZ > 3 * defects.MAX_GAP_S
     # every other file has only short gaps in the tracked body
     for spec in synth.plan():
         if spec.fmt != "motive-1.23" or spec.relpath in synth.EXPECTED_REJECTS:
@@ -192,27 +193,27 @@ def test_intended_rejects_are_there(fresh: tuple[Path, list[Path]]) -> None:
         col = [i for i in range(len(h)) if h[i] == spec.body][4]
         empty = np.array([r.split(",")[col] == "" for r in lines[7:-1]], dtype=int)
         edges = np.flatnonzero(np.diff(np.concatenate([[0], empty, [0]])))
-        assert (edges[1::2] - edges[0::2]).max(initial=0) / synth.RATE_HZ <= synth.MAX_GAP_S, spec.relpath
+        assert (edges[1::2] - edges[0::2]).max(initial=0) / motion.RATE_HZ <= defects.MAX_GAP_S, spec.relpath
 
 
 def test_ground_truth_figures(truths: list[synth.TrialTruth]) -> None:
-    lo_v, hi_v = synth.PEAK_SPEED_RANGE
+    lo_v, hi_v = motion.PEAK_SPEED_RANGE
     for t in truths:
-        assert lo_v <= t.peak_speed <= hi_v, t.spec.key
-        lo, hi = synth.SEG_RANGE[t.spec.condition]
-        assert lo <= t.seg_duration_s <= hi, t.spec.key
+        assert lo_v <= t.reach.peak_speed <= hi_v, t.spec.key
+        lo, hi = motion.SEG_RANGE[t.spec.condition]
+        assert lo <= t.reach.seg_duration_s <= hi, t.spec.key
         if t.spec.task == "handover":
-            assert 0.10 <= t.distance_m <= 0.35
+            assert 0.10 <= t.reach.distance_m <= 0.35
         else:
-            end = np.array(t.end)
-            assert np.linalg.norm(end - np.array(synth.PLACE_TARGET)) <= 0.02
+            end = np.array(t.reach.end)
+            assert np.linalg.norm(end - np.array(motion.PLACE_TARGET)) <= 0.02
     by = lambda **kw: [t for t in truths if all(getattr(t.spec, k) == v for k, v in kw.items())]  # noqa: E731
     for p in synth.PARTICIPANTS:
         for obj in p.objects:
-            e = np.mean([t.seg_duration_s for t in by(participant=p.id, object=obj, condition="empty")])
-            f = np.mean([t.seg_duration_s for t in by(participant=p.id, object=obj, condition="full")])
-            fe = np.mean([t.peak_fraction for t in by(participant=p.id, object=obj, condition="empty")])
-            ff = np.mean([t.peak_fraction for t in by(participant=p.id, object=obj, condition="full")])
+            e = np.mean([t.reach.seg_duration_s for t in by(participant=p.id, object=obj, condition="empty")])
+            f = np.mean([t.reach.seg_duration_s for t in by(participant=p.id, object=obj, condition="full")])
+            fe = np.mean([t.reach.peak_fraction for t in by(participant=p.id, object=obj, condition="empty")])
+            ff = np.mean([t.reach.peak_fraction for t in by(participant=p.id, object=obj, condition="full")])
             if obj in p.same_style:  # no difference at all: both from one distribution
                 assert abs(f - e) < 0.35 * (e + f) / 2
             elif p.id in ("p06", "p10"):
@@ -220,26 +221,26 @@ def test_ground_truth_figures(truths: list[synth.TrialTruth]) -> None:
             else:
                 assert f / e > 1.25 and ff < fe  # careful: slower, speed peak earlier (longer deceleration)
     # conditions overlap for some people and objects
-    e_all = [t.seg_duration_s for t in truths if t.spec.condition == "empty"]
-    f_all = [t.seg_duration_s for t in truths if t.spec.condition == "full"]
+    e_all = [t.reach.seg_duration_s for t in truths if t.spec.condition == "empty"]
+    f_all = [t.reach.seg_duration_s for t in truths if t.spec.condition == "full"]
     assert max(e_all) > min(f_all) + 0.3
 
 
 def test_simulated_motion_matches_its_truth() -> None:
     spec = next(s for s in synth.plan() if s.key == "p01/red-cup/full/1")
-    sim = synth.simulate(spec)
-    v = np.linalg.norm(np.diff(sim.clean, axis=0), axis=1) * synth.RATE_HZ
-    assert abs(v.max() - sim.truth.peak_speed) < 0.03
-    assert np.allclose(sim.clean[-1], sim.truth.end, atol=1e-4)
+    sim = motion.simulate(cohort.motion_spec(spec), synth.SEED)
+    v = np.linalg.norm(np.diff(sim.clean, axis=0), axis=1) * motion.RATE_HZ
+    assert abs(v.max() - sim.reach.peak_speed) < 0.03
+    assert np.allclose(sim.clean[-1], sim.reach.end, atol=1e-4)
     q = sim.bodies["wrist"][1]
     assert np.allclose(np.linalg.norm(q, axis=1), 1.0) and np.all(np.abs(np.diff(q, axis=0)) < 0.02)
     pos = sim.bodies["wrist"][0]
-    idle = sim.t < sim.truth.onset_t - 0.05
+    idle = sim.t < sim.reach.onset_t - 0.05
     assert np.ptp(pos[idle], axis=0).max() < 0.01
     # careful keeps the wrist more level than not careful (same participant, object)
     tilt = {}
     for cond in ("empty", "full"):
         s = next(x for x in synth.plan() if x.key == f"p01/red-cup/{cond}/2")
-        qq = synth.simulate(s).bodies["wrist"][1]
+        qq = motion.simulate(cohort.motion_spec(s), synth.SEED).bodies["wrist"][1]
         tilt[cond] = np.degrees(2 * np.arcsin(np.clip(np.linalg.norm(qq[:, :2], axis=1), 0, 1))).max()
     assert tilt["full"] < tilt["empty"]
