@@ -37,7 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
-from carefulness.atomic import write_bytes
+from carefulness.io.atomic import write_bytes
 from carefulness.synth import defects, writers
 from carefulness.synth.motion import MODEL_TEXT, SEG_RANGE, MotionSpec, ReachTruth, Style, simulate, trial_rng
 
@@ -390,7 +390,7 @@ def _readme(truths: list[TrialTruth], seed: int) -> str:
     w = b.write
     w("# logs/: the SYNTHETIC demo cohort\n\n")
     w("Every file here is **synthetic**: written by `carefulness.synth.generate(\"logs\", seed=%d)` " % seed)
-    w("(`uv run python -m carefulness.synth logs --seed %d`), byte for byte the same on every run. " % seed)
+    w("(`uv run carefulness synth --out logs --seed %d`), byte for byte the same on every run. " % seed)
     w("No person was recorded. It mimics the lab's formats (OptiTrack Motive CSV 1.21 and 1.23, the legacy "
       "per-trial CSV, C3D) and the figures measured on real handover captures, to exercise the pipeline.\n\n")
     w("Layout: `<participant>/<object>/<condition>/<trial>.{csv,c3d}` (legacy: `<n>_right.csv`), "
@@ -442,7 +442,7 @@ def _readme(truths: list[TrialTruth], seed: int) -> str:
     w("## Files that must be rejected\n\n| file | why |\n|---|---|\n")
     for k, v in EXPECTED_REJECTS.items():
         w(f"| `{k}` | {v} |\n")
-    w("\nEvery other file must read. Do not edit files here by hand: change `src/carefulness/synth.py` and "
+    w("\nEvery other file must read. Do not edit files here by hand: change `src/carefulness/synth/` and "
       "regenerate (the tests compare every file's SHA-256 with a fresh generation).\n")
     return b.getvalue()
 

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from carefulness.atomic import atomic_path
+from carefulness.io.atomic import atomic_path
 from carefulness.synth.motion import RATE_HZ, Simulation, qrot
 
 #: Marker positions in each rigid body's frame [m].
