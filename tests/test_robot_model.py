@@ -1,4 +1,4 @@
-"""The generated MJCF of the iiwa 14 and the workcell scene."""
+"""robot/model.py: the robot facts and the MJCF of the iiwa 14 generated from them."""
 
 from pathlib import Path
 
@@ -6,14 +6,20 @@ import mujoco
 import numpy as np
 import pytest
 
-from carefulness.robot.model import ARM_JOINTS, RobotModelError, arm_mjcf, build_arm_spec, default_facts_path, load_facts
-from carefulness.robot.scene import CUP, GRIPPER_PREFIX, build_scene
+from carefulness.errors import RobotModelError
+from carefulness.robot.model import ARM_JOINTS, arm_mjcf, build_arm_spec, default_facts_path, load_facts
 
+#: The project's shared robot facts, beside the repository (``../shared``); a user's clone has no such folder.
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "robots" / "iiwa14.yaml"
 
 
-@pytest.mark.skipif(not SHARED.is_file(), reason="shared/ not present")
+@pytest.mark.skipif(
+    not SHARED.is_file(),
+    reason=f"{SHARED} is absent: a user's clone has no ../shared, so the packaged copy of iiwa14.yaml cannot be "
+    "compared with its source there",
+)
 def test_packaged_facts_equal_shared_copy():
+    # The package ships a verbatim copy of the shared facts file (the only robot facts it reads).
     assert default_facts_path().read_bytes() == SHARED.read_bytes()
 
 
@@ -48,24 +54,3 @@ def test_bad_facts_raise_domain_error(tmp_path):
         load_facts(tmp_path / "missing.yaml")
     with pytest.raises(RobotModelError):
         build_arm_spec(damping=-1.0)
-
-
-def test_scene_has_menagerie_gripper_and_container_cup():
-    scene = build_scene()
-    m = scene.model
-    gripper_mass = m.body(GRIPPER_PREFIX + "base_mount").subtreemass[0]
-    assert 0.85 < gripper_mass < 1.1  # the Menagerie 2F-85 (data sheet: 0.925 kg)
-    assert m.actuator(GRIPPER_PREFIX + "fingers_actuator").id == scene.gripper_actuator
-    cup = m.body("cup")
-    assert cup.mass[0] == pytest.approx(CUP.mass)
-    walls = [g for g in range(m.ngeom) if m.geom_bodyid[g] == cup.id and m.geom(g).name.startswith("cup_wall")]
-    assert len(walls) == CUP.n_walls
-    inner = min(np.linalg.norm(m.geom_pos[g][:2]) - m.geom_size[g][0] for g in walls)
-    assert inner == pytest.approx(CUP.inner_radius, abs=1e-6)
-    d = mujoco.MjData(m)
-    scene.reset(d)
-    assert d.ncon == 0 or all(m.geom_bodyid[c.geom1] != 0 or m.geom(c.geom1).name in ("floor", "table", "shelf")
-                              for c in d.contact[: d.ncon])
-    # the tool starts clear of everything, cup resting on the table
-    tool_bodies = {m.geom_bodyid[c.geom1] for c in d.contact[: d.ncon]} | {m.geom_bodyid[c.geom2] for c in d.contact[: d.ncon]}
-    assert all(m.body(b).name in ("world", "cup") for b in tool_bodies)

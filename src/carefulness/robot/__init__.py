@@ -1,15 +1,19 @@
-"""The simulated KUKA LBR iiwa 14 with a Robotiq 2F-85: MJCF scene, Pinocchio model from the same MJCF,
-QP torque controller and task layer. Import submodules directly; this file re-exports the main names."""
+"""The simulated KUKA LBR iiwa 14 with a Robotiq 2F-85 that picks and places a cup, careful or not.
 
-from carefulness.robot.controller import CAREFUL, NOT_CAREFUL, ControlOutput, ModeParams, QPController, TaskTarget, tilt_deg
-from carefulness.robot.dynamics import ArmDynamics, DynTerms, RigidPayload, mujoco_arm_terms
-from carefulness.robot.model import RobotModelError, arm_mjcf, build_arm_spec, load_facts
-from carefulness.robot.scene import CUP, GRASP_ROT, TOOL_UP, CupGeometry, Scene, build_scene
-from carefulness.robot.task import Segment, TaskParams, Trajectory, min_jerk, pick_and_place, point_to_point
+Import the submodules directly (this file imports nothing, so importing one
+submodule does not load the others):
 
-__all__ = [
-    "CAREFUL", "CUP", "GRASP_ROT", "NOT_CAREFUL", "TOOL_UP", "ArmDynamics", "ControlOutput", "CupGeometry",
-    "DynTerms", "ModeParams", "QPController", "RigidPayload", "RobotModelError", "Scene", "Segment",
-    "TaskParams", "TaskTarget", "Trajectory", "arm_mjcf", "build_arm_spec", "build_scene", "load_facts",
-    "min_jerk", "mujoco_arm_terms", "pick_and_place", "point_to_point", "tilt_deg",
-]
+- :mod:`~carefulness.robot.model`: the arm's MJCF, generated from ``iiwa14.yaml``;
+- :mod:`~carefulness.robot.cup`, :mod:`~carefulness.robot.liquid`: the cup and
+  the sphere proxy of the water in it;
+- :mod:`~carefulness.robot.ik`, :mod:`~carefulness.robot.scene`: the workcell
+  (arm, gripper, table, shelf, cup) and its keyframes;
+- :mod:`~carefulness.robot.calibration`: the proxy's spill angle against water;
+- :mod:`~carefulness.robot.dynamics`: Pinocchio, parsed from the same MJCF;
+- :mod:`~carefulness.robot.modes`: the handling modes' gains (from the config);
+- :mod:`~carefulness.robot.qp`: the torque controller (tasks, limits, QP);
+- :mod:`~carefulness.robot.trajectory`: the tool's reference motions;
+- :mod:`~carefulness.robot.pick_place`: one simulated pick and place, as data.
+
+Nothing here writes files or imports :mod:`carefulness.record`.
+"""

@@ -46,7 +46,6 @@ __all__ = [
     "QPController",
     "TaskTarget",
     "acceleration_bounds",
-    "tilt_deg",
 ]
 
 _SOLVED = proxqp.QPSolverOutput.PROXQP_SOLVED
@@ -181,12 +180,6 @@ def acceleration_bounds(
         lo = np.where(crossed, np.minimum(mid, hi), lo)
         hi = np.where(crossed, lo, hi)
     return lo, hi
-
-
-def tilt_deg(rot: np.ndarray, up_tool: np.ndarray) -> float:
-    """Angle [deg] between the tool axis ``up_tool`` (tool frame), mapped to the world, and world z."""
-    u = rot @ up_tool
-    return float(np.degrees(np.arccos(np.clip(u[2] / np.linalg.norm(u), -1.0, 1.0))))
 
 
 class QPController:

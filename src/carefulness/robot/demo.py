@@ -23,13 +23,12 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from carefulness.robot.controller import CAREFUL, NOT_CAREFUL, ModeParams, QPController, TaskTarget, tilt_deg
+from carefulness.robot.controller import CAREFUL, NOT_CAREFUL, ModeParams, QPController, TaskTarget
 from carefulness.robot.dynamics import ArmDynamics
 from carefulness.robot.liquid import LiquidParams, liquid_body_ids, spilled_mask
-from carefulness.robot.model import RobotModelError
+from carefulness.errors import RobotModelError
+from carefulness.robot.cup import CUP, CUP_BODY
 from carefulness.robot.scene import (
-    CUP,
-    CUP_BODY,
     DEFAULT_CUP_POS,
     DEFAULT_PLACE_POS,
     GRASP_ROT,
@@ -37,6 +36,7 @@ from carefulness.robot.scene import (
     TOOL_UP,
     Scene,
     build_scene,
+    tilt_deg,
 )
 from carefulness.robot.task import TaskParams, pick_and_place
 

@@ -24,7 +24,9 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from carefulness.robot.model import ARM_JOINTS, FLANGE_SITE, SPEED_LIMIT_NUMERIC, RobotModelError, arm_mjcf
+from carefulness.errors import RobotModelError
+from carefulness.robot.model import ARM_JOINTS, FLANGE_SITE, SPEED_LIMIT_NUMERIC, arm_mjcf
+from carefulness.robot.scene import GRIPPER_PREFIX, Scene
 
 __all__ = ["ArmDynamics", "DynTerms", "RigidPayload", "mujoco_arm_terms", "payload_from_mujoco"]
 
@@ -162,13 +164,11 @@ class ArmDynamics:
             ) from exc
 
     @classmethod
-    def from_scene(cls, scene, data: mujoco.MjData | None = None) -> "ArmDynamics":
+    def from_scene(cls, scene: Scene, data: mujoco.MjData | None = None) -> "ArmDynamics":
         """Build from a :class:`~carefulness.robot.scene.Scene`: arm MJCF, gripper payload, tool at the pinch site.
 
         ``data`` gives the configuration of the gripper's fingers (default: the scene's home keyframe).
         """
-        from carefulness.robot.scene import GRIPPER_PREFIX
-
         m = scene.model
         if data is None:
             data = mujoco.MjData(m)
@@ -266,7 +266,7 @@ class ArmDynamics:
         return self.data.oMf[fid].copy()
 
 
-def mujoco_arm_terms(scene, data: mujoco.MjData, site: str = FLANGE_SITE) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def mujoco_arm_terms(scene: Scene, data: mujoco.MjData, site: str = FLANGE_SITE) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """MuJoCo's mass matrix and bias forces restricted to the arm dofs, and the site's 6 x 7 Jacobian.
 
     Runs ``mj_forward`` on ``data``. Returns ``(M (7, 7), qfrc_bias (7,), J (6, 7))``.

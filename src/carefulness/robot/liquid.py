@@ -29,7 +29,7 @@ is calibrated against water's *quasi-static* spill:
   The water's mass (less the spheres') is a non-colliding cylinder at its
   true centre of mass.
 
-Measured with :func:`static_spill_tilt` (1 degree steps, 0.25 s held): the
+Measured with :func:`carefulness.robot.calibration.static_spill_tilt` (1 degree steps, 0.25 s held): the
 full cup loses its first sphere at 16 degrees (water: 15), the half-full cup
 at 56 (water: 53). What the proxy does not have: sloshing (no waves, no
 run-up at the wall), so a fast motion spills no more than its effective tilt
@@ -53,7 +53,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from carefulness.robot.scene import CUP, CUP_BODY, CupGeometry
+from carefulness.robot.cup import CUP, CUP_BODY, CupGeometry
 
 __all__ = [
     "LIQUID_PREFIX",
@@ -115,14 +115,10 @@ class LiquidParams:
         """(n,) slope [rad] of each sphere's cone: the static tilt at which water in this cup
         has lost k / n of its volume, k = 0 .. n - 1 (``atan((freeboard + k / n * depth) / R)``)."""
         n = self.count(cup)
-        depth = self.fill_fraction * _inner_height(cup)
-        freeboard = _inner_height(cup) - depth
+        depth = self.fill_fraction * cup.inner_height
+        freeboard = cup.inner_height - depth
         k = np.arange(n, dtype=float)
         return np.arctan2(freeboard + k / max(n, 1) * depth, cup.inner_radius)
-
-
-def _inner_height(cup: CupGeometry) -> float:
-    return cup.height - cup.base_thickness
 
 
 def fill_spheres(fill_fraction: float, params: LiquidParams | None = None, cup: CupGeometry = CUP) -> int:
@@ -214,7 +210,7 @@ def add_liquid(
             )
     # The water: a non-colliding cylinder holding its mass (less the spheres') at its true centre
     # of mass.
-    h_water = p.fill_fraction * _inner_height(cup)
+    h_water = p.fill_fraction * cup.inner_height
     m_spheres = n * p.density * 4.0 / 3.0 * math.pi * p.radius**3
     m_water = max(0.0, WATER_DENSITY * math.pi * R**2 * h_water - m_spheres)
     if m_water > 0:
@@ -327,69 +323,3 @@ def spilled_fraction(
     """Share of the liquid spheres outside the cup (0.0 when the cup holds no spheres)."""
     mask = spilled_mask(model, data, params, cup, ids=ids)
     return float(mask.mean()) if mask.size else 0.0
-
-
-def static_spill_tilt(
-    params: LiquidParams | None = None,
-    *,
-    step_deg: float = 1.0,
-    hold_s: float = 0.25,
-    max_deg: float = 60.0,
-    cup: CupGeometry = CUP,
-) -> float:
-    """Measured tilt [deg] at which the proxy first loses a sphere when the cup is tilted slowly.
-
-    The cup (with the liquid settled in it, no robot) is lifted clear of the
-    table and tilted kinematically about a horizontal axis through its base
-    centre, ``step_deg`` at a time (each increment over 20 ms), holding
-    ``hold_s`` at every angle. Returns the first angle at which a sphere is
-    spilled (:func:`spilled_mask`), ``inf`` if none by ``max_deg``.
-    """
-    import warnings
-
-    from carefulness.robot.scene import build_scene
-
-    p = params or LiquidParams()
-    if p.count(cup) == 0:
-        return math.inf
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        scene = build_scene(with_gripper=False, liquid=p, cup=cup)
-    m = scene.model
-    d = mujoco.MjData(m)
-    scene.reset(d)
-    cid = m.body(CUP_BODY).id
-    jnt = m.body_jntadr[cid]
-    qa, va = m.jnt_qposadr[jnt], m.jnt_dofadr[jnt]
-    ids = liquid_body_ids(m)
-    sphere_v = {m.jnt_dofadr[j] for j in range(m.njnt) if m.jnt_bodyid[j] in set(ids.tolist())}
-    other_v = np.array([v for v in range(m.nv) if v not in sphere_v and not va <= v < va + 6], int)
-    arm_q = d.qpos.copy()
-    lift = np.array([0.0, 0.0, 0.05])
-    # Raise the cup and its liquid together (the sphere slide joints carry world offsets).
-    for j in range(m.njnt):
-        if m.jnt_bodyid[j] in set(ids.tolist()) and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE:
-            d.qpos[m.jnt_qposadr[j]] += float(m.jnt_axis[j] @ lift)
-    d.qpos[qa : qa + 3] += lift
-    pivot = d.qpos[qa : qa + 3].copy()
-    dt = m.opt.timestep
-    ramp = max(1, int(round(0.02 / dt)))
-    hold = max(1, int(round(hold_s / dt)))
-    quat = np.zeros(4)
-    angle = 0.0
-    while angle < max_deg + 1e-9:
-        for k in range(ramp + hold):
-            a = angle + step_deg * min(1.0, (k + 1) / ramp)
-            rate = math.radians(step_deg) / (ramp * dt) if k < ramp else 0.0
-            mujoco.mju_axisAngle2Quat(quat, np.array([0.0, 1.0, 0.0]), math.radians(a))
-            d.qpos[qa : qa + 3] = pivot
-            d.qpos[qa + 3 : qa + 7] = quat
-            d.qvel[va : va + 6] = 0.0
-            d.qvel[va + 3 + 1] = rate  # free joint: angular velocity in the body frame, about local y
-            d.qpos[other_v] = arm_q[other_v]  # the arm's dofs come first; hold them still
-            d.qvel[other_v] = 0.0
-            mujoco.mj_step(m, d)
-            if spilled_mask(m, d, p, cup, ids=ids).any():
-                return a
-        angle += step_deg
-    return math.inf

@@ -21,13 +21,17 @@ import mujoco
 import numpy as np
 import yaml
 
+from carefulness.errors import RobotModelError
+
 __all__ = [
     "ARM_JOINTS",
+    "FLANGE_SITE",
+    "SPEED_LIMIT_NUMERIC",
     "ArmBody",
     "ArmFacts",
-    "RobotModelError",
     "arm_mjcf",
     "build_arm_spec",
+    "default_facts_path",
     "load_facts",
 ]
 
@@ -40,10 +44,6 @@ SPEED_LIMIT_NUMERIC = "max_joint_speed_rad_s"
 
 DEFAULT_ARMATURE = 0.1  # kg m^2, reflected rotor inertia (same value on every joint)
 DEFAULT_DAMPING = 0.5  # N m s / rad, viscous joint damping
-
-
-class RobotModelError(ValueError):
-    """The robot facts or the generated model are unusable; the message says what to fix."""
 
 
 @dataclass(frozen=True)

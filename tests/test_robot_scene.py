@@ -1,0 +1,46 @@
+"""robot/scene.py: the workcell (arm, Menagerie gripper, table, shelf, cup) and its keyframes."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from carefulness.errors import RobotModelError
+from carefulness.robot.cup import CUP
+from carefulness.robot.scene import GRASP_ROT, GRIPPER_PREFIX, READY_POS, TOOL_UP, build_scene, tilt_deg
+
+
+def test_scene_has_menagerie_gripper_and_container_cup():
+    scene = build_scene()
+    m = scene.model
+    gripper_mass = m.body(GRIPPER_PREFIX + "base_mount").subtreemass[0]
+    assert 0.85 < gripper_mass < 1.1  # the Menagerie 2F-85 (data sheet: 0.925 kg)
+    assert m.actuator(GRIPPER_PREFIX + "fingers_actuator").id == scene.gripper_actuator
+    assert m.body("cup").mass[0] == pytest.approx(CUP.mass)
+    d = mujoco.MjData(m)
+    scene.reset(d)
+    assert d.ncon == 0 or all(m.geom_bodyid[c.geom1] != 0 or m.geom(c.geom1).name in ("floor", "table", "shelf")
+                              for c in d.contact[: d.ncon])
+    # the tool starts clear of everything, cup resting on the table
+    tool_bodies = {m.geom_bodyid[c.geom1] for c in d.contact[: d.ncon]} | {m.geom_bodyid[c.geom2] for c in d.contact[: d.ncon]}
+    assert all(m.body(b).name in ("world", "cup") for b in tool_bodies)
+    # the "ready" keyframe holds the tool at READY_POS in the grasp orientation (upright)
+    site = d.site(scene.tool_site)
+    np.testing.assert_allclose(site.xpos, READY_POS, atol=1e-5)
+    np.testing.assert_allclose(site.xmat.reshape(3, 3), GRASP_ROT, atol=1e-5)
+    assert tilt_deg(site.xmat.reshape(3, 3), TOOL_UP) < 1e-3
+
+
+def test_tilt_deg_measures_the_angle_from_world_z():
+    assert tilt_deg(GRASP_ROT, TOOL_UP) == pytest.approx(0.0, abs=1e-6)
+    a = np.radians(30.0)
+    about_x = np.array([[1.0, 0.0, 0.0], [0.0, np.cos(a), -np.sin(a)], [0.0, np.sin(a), np.cos(a)]])
+    assert tilt_deg(about_x @ GRASP_ROT, TOOL_UP) == pytest.approx(30.0)
+
+
+def test_bad_positions_and_a_liquid_without_cup_are_refused():
+    with pytest.raises(RobotModelError, match="finite 3-vectors"):
+        build_scene((0.8, np.nan, 0.4), with_gripper=False)
+    from carefulness.robot.liquid import LiquidParams
+
+    with pytest.raises(RobotModelError, match="needs the cup"):
+        build_scene(with_gripper=False, with_cup=False, liquid=LiquidParams())
