@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from _robot_sim import make_sim
-from carefulness.robot.controller import CAREFUL, NOT_CAREFUL, QPController, TaskTarget, acceleration_bounds
+from carefulness.robot.controller import QPController, TaskTarget, acceleration_bounds
+from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
 from carefulness.robot.scene import GRASP_ROT
-from carefulness.robot.task import point_to_point
+from carefulness.robot.trajectory import point_to_point
 
 OFFSETS = [np.array(v) for v in ([0.1, 0.1, -0.1], [-0.1, -0.15, 0.05], [0.1, -0.1, -0.1])]
 

@@ -107,3 +107,71 @@ robot:
   place: [0.8, 0.3]
   # Recording period of the robot's track, in 1 ms physics steps.
   record_every: 20
+  # The two handling modes (robot/modes.py), picked by the classifier's label.
+  # careful holds the gripper upright (the full 6-D pose task) with lower
+  # gains and slower motions; not_careful tracks the position only, faster.
+  # Gains: kp_* [1/s^2], kd_* [1/s] (null: critically damped, 2 sqrt(kp)), for
+  # the tool position (pos), tool orientation (rot) and joint posture
+  # (posture). Weights (w_*) of the QP objective, dimensionless: on the
+  # squared acceleration errors of the position [m/s^2], orientation
+  # [rad/s^2] and posture [rad/s^2] tasks, and on the squared torques [N m].
+  # Where the orientation is free (not_careful, hold_orientation false, while
+  # transporting), the rotation rows only damp the tool's angular velocity,
+  # with gain kd_rot_free [1/s] and weight w_rot_free (0 disables them).
+  # duration_scale [1] multiplies every move's duration.
+  modes:
+    careful:
+      hold_orientation: true
+      kp_pos: 100.0
+      kd_pos: null
+      kp_rot: 100.0
+      kd_rot: null
+      w_pos: 1.0
+      w_rot: 1.0
+      w_posture: 1.0e-3
+      kp_posture: 10.0
+      kd_posture: null
+      w_tau: 1.0e-7
+      duration_scale: 1.4
+      w_rot_free: 0.0
+      kd_rot_free: 0.0
+    not_careful:
+      hold_orientation: false
+      kp_pos: 400.0
+      kd_pos: null
+      kp_rot: 100.0
+      kd_rot: null
+      w_pos: 1.0
+      w_rot: 1.0
+      w_posture: 1.0e-3
+      kp_posture: 10.0
+      kd_posture: null
+      w_tau: 1.0e-7
+      duration_scale: 1.0
+      w_rot_free: 0.05
+      kd_rot_free: 10.0
+  # Timing and geometry of the pick and place (robot/trajectory.py). A move's
+  # duration is max(min_duration, length / mean_speed) times the mode's
+  # duration_scale (the move in around the cup uses fine_speed).
+  task:
+    # Mean tool speed of a move [m/s].
+    mean_speed: 0.5
+    # Shortest move [s].
+    min_duration: 0.3
+    # Pause while the gripper closes or opens [s].
+    grip_time: 0.25
+    # Grasp point above the cup's base [m].
+    grasp_height: 0.055
+    # Stand-off behind the cup (along -x) before moving in, and after
+    # releasing it [m].
+    approach_offset: 0.14
+    # Lifting height [m].
+    lift: 0.10
+    # Height above the place at which the gripper opens [m].
+    place_clearance: 0.004
+    # Pause above the place, tool held still in the grasp orientation, that
+    # brings the cup upright before it is lowered [s].
+    reorient_time: 0.2
+    # Mean speed of the move in around the cup [m/s] (a fast move in lets the
+    # closing fingers push the cup away).
+    fine_speed: 0.25

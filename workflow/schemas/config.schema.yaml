@@ -98,7 +98,7 @@ properties:
   robot:
     type: object
     additionalProperties: false
-    required: [classifier, mocap_origin, pick_center, pick_half_extent, place, record_every]
+    required: [classifier, mocap_origin, pick_center, pick_half_extent, place, record_every, modes, task]
     properties:
       classifier: {enum: [paper, llr, baseline]}
       mocap_origin:
@@ -112,3 +112,51 @@ properties:
       pick_half_extent: {$ref: "#/definitions/point2"}
       place: {$ref: "#/definitions/point2"}
       record_every: {type: integer, minimum: 1}
+      modes:
+        description: the handling modes (robot/modes.py ModeParams), by the classifier's labels
+        type: object
+        additionalProperties: false
+        required: [careful, not_careful]
+        $defs:
+          gain: {type: number, minimum: 0, description: "kp [1/s^2] or kd [1/s]"}
+          damping: {type: [number, "null"], minimum: 0, description: "kd [1/s]; null: critically damped, 2 sqrt(kp)"}
+          weight: {type: number, minimum: 0, description: objective weight, dimensionless}
+          mode:
+            type: object
+            additionalProperties: false
+            required: [hold_orientation, kp_pos, kd_pos, kp_rot, kd_rot, w_pos, w_rot, w_posture, kp_posture,
+                       kd_posture, w_tau, duration_scale, w_rot_free, kd_rot_free]
+            properties:
+              hold_orientation: {type: boolean, description: track the tool's orientation all the way}
+              kp_pos: {$ref: "#/properties/robot/properties/modes/$defs/gain"}
+              kd_pos: {$ref: "#/properties/robot/properties/modes/$defs/damping"}
+              kp_rot: {$ref: "#/properties/robot/properties/modes/$defs/gain"}
+              kd_rot: {$ref: "#/properties/robot/properties/modes/$defs/damping"}
+              w_pos: {$ref: "#/properties/robot/properties/modes/$defs/weight"}
+              w_rot: {$ref: "#/properties/robot/properties/modes/$defs/weight"}
+              w_posture: {$ref: "#/properties/robot/properties/modes/$defs/weight"}
+              kp_posture: {$ref: "#/properties/robot/properties/modes/$defs/gain"}
+              kd_posture: {$ref: "#/properties/robot/properties/modes/$defs/damping"}
+              w_tau: {$ref: "#/properties/robot/properties/modes/$defs/weight"}
+              duration_scale: {type: number, exclusiveMinimum: 0, description: multiplies every move's duration}
+              w_rot_free: {$ref: "#/properties/robot/properties/modes/$defs/weight"}
+              kd_rot_free: {$ref: "#/properties/robot/properties/modes/$defs/gain"}
+        properties:
+          careful: {$ref: "#/properties/robot/properties/modes/$defs/mode"}
+          not_careful: {$ref: "#/properties/robot/properties/modes/$defs/mode"}
+      task:
+        description: timing and geometry of the pick and place (robot/trajectory.py TaskParams)
+        type: object
+        additionalProperties: false
+        required: [mean_speed, min_duration, grip_time, grasp_height, approach_offset, lift, place_clearance,
+                   reorient_time, fine_speed]
+        properties:
+          mean_speed: {type: number, exclusiveMinimum: 0, description: "mean tool speed of a move [m/s]"}
+          min_duration: {type: number, minimum: 0, description: "shortest move [s]"}
+          grip_time: {type: number, minimum: 0, description: "gripper closing / opening pause [s]"}
+          grasp_height: {type: number, minimum: 0, description: "grasp point above the cup's base [m]"}
+          approach_offset: {type: number, minimum: 0, description: "stand-off behind the cup [m]"}
+          lift: {type: number, minimum: 0, description: "lifting height [m]"}
+          place_clearance: {type: number, minimum: 0, description: "release height above the place [m]"}
+          reorient_time: {type: number, minimum: 0, description: "pause above the place [s]"}
+          fine_speed: {type: number, exclusiveMinimum: 0, description: "mean speed of the move in [m/s]"}

@@ -37,12 +37,10 @@ import pinocchio as pin
 from proxsuite import proxqp
 
 from carefulness.robot.dynamics import ArmDynamics, DynTerms
+from carefulness.robot.modes import CAREFUL, ModeParams
 
 __all__ = [
-    "CAREFUL",
-    "NOT_CAREFUL",
     "ControlOutput",
-    "ModeParams",
     "QPController",
     "TaskTarget",
     "acceleration_bounds",
@@ -50,54 +48,6 @@ __all__ = [
 
 _SOLVED = proxqp.QPSolverOutput.PROXQP_SOLVED
 _SOLVED_NAME = _SOLVED.name
-
-
-@dataclass(frozen=True)
-class ModeParams:
-    """Gains and weights of one handling mode (SI units).
-
-    ``kp_*`` [1/s^2], ``kd_*`` [1/s] (default: critically damped, ``2 sqrt(kp)``);
-    ``hold_orientation`` adds the 3 rotational rows to the task;
-    ``duration_scale`` stretches the task layer's motion durations.
-    Where the orientation is free, the rotational rows only damp the tool's
-    angular velocity, ``wdd* = -kd_rot_free w``, with weight ``w_rot_free``
-    (0 disables them): the orientation may drift (the cup tilts) but its rate
-    stays bounded.
-    """
-
-    name: str = "careful"
-    kp_pos: float = 100.0
-    kd_pos: float | None = None
-    kp_rot: float = 100.0
-    kd_rot: float | None = None
-    hold_orientation: bool = True
-    w_pos: float = 1.0
-    w_rot: float = 1.0
-    w_posture: float = 1e-3
-    kp_posture: float = 10.0
-    kd_posture: float | None = None
-    w_tau: float = 1e-7
-    duration_scale: float = 1.4
-    w_rot_free: float = 0.0
-    kd_rot_free: float = 0.0
-
-    def __post_init__(self) -> None:
-        for k in ("kp_pos", "kp_rot", "w_pos", "w_rot", "w_posture", "kp_posture", "w_tau", "duration_scale",
-                  "w_rot_free", "kd_rot_free"):
-            if not np.isfinite(getattr(self, k)) or getattr(self, k) < 0:
-                raise ValueError(f"ModeParams.{k} must be a finite non-negative number, got {getattr(self, k)!r}")
-
-    def kd(self, which: str) -> float:
-        """Damping gain for ``which`` in {"pos", "rot", "posture"} (critically damped if unset)."""
-        kd = getattr(self, f"kd_{which}")
-        return float(kd) if kd is not None else 2.0 * float(np.sqrt(getattr(self, f"kp_{which}")))
-
-
-CAREFUL = ModeParams()
-NOT_CAREFUL = ModeParams(
-    name="not_careful", kp_pos=400.0, kp_rot=100.0, hold_orientation=False, duration_scale=1.0,
-    w_rot_free=0.05, kd_rot_free=10.0,
-)
 
 
 _ZERO3 = np.zeros(3)

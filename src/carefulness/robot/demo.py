@@ -23,7 +23,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from carefulness.robot.controller import CAREFUL, NOT_CAREFUL, ModeParams, QPController, TaskTarget
+from carefulness.robot.controller import QPController, TaskTarget
 from carefulness.robot.dynamics import ArmDynamics
 from carefulness.robot.liquid import LiquidParams, liquid_body_ids, spilled_mask
 from carefulness.errors import RobotModelError
@@ -38,7 +38,8 @@ from carefulness.robot.scene import (
     build_scene,
     tilt_deg,
 )
-from carefulness.robot.task import TaskParams, pick_and_place
+from carefulness.robot.modes import CAREFUL, NOT_CAREFUL, ModeParams
+from carefulness.robot.trajectory import TaskParams, pick_and_place
 
 __all__ = [
     "MODES", "PickPlaceResult", "PickPlaceTrack", "clear_cache", "mode_params", "record_demo", "simulate_pick_place",
@@ -329,8 +330,8 @@ def simulate_pick_place(
     site = d.site(scene.tool_site)
     start = site.xpos.copy()
     traj = pick_and_place(start, cup_xyz, place_xyz, GRASP_ROT, params, task_params)
-    seg_t0 = np.cumsum([0.0] + [s.duration for s in traj.segments])
-    names = [s.name for s in traj.segments]
+    seg_t0 = np.cumsum([0.0] + [s.duration for s in traj.moves])
+    names = [s.name for s in traj.moves]
     t_lift = float(seg_t0[names.index("lift")])
     t_release = float(seg_t0[names.index("open")])
     liq_ids = cell.liq_ids
@@ -342,8 +343,8 @@ def simulate_pick_place(
     n = int(round((traj.duration + SETTLE_AFTER_S) / dt))
     # The references of every step, computed at once (the target holds still after the task).
     P, V, A, seg_idx = traj.sample(np.arange(n) * dt)
-    grip_cmd = np.array([s.gripper for s in traj.segments])[seg_idx]
-    o_req = [s.orientation_required for s in traj.segments]
+    grip_cmd = np.array([s.gripper for s in traj.moves])[seg_idx]
+    o_req = [s.orientation_required for s in traj.moves]
     rot = traj.rot
     zero3 = np.zeros(3)
     qp_us = np.zeros(n)

@@ -1,22 +1,31 @@
-"""Task layer: smooth reference motions of the tool (x_d, xd_d, xdd_d) and the pick-and-place sequence.
+"""The tool's reference motions (x_d, xd_d, xdd_d) and the pick-and-place sequence.
 
-A motion is a list of :class:`Segment` s; each moves the tool's position along
-a minimum-jerk (quintic) profile between two points [m] in a duration [s]
-that depends on the handling mode (``ModeParams.duration_scale``: careful is
-slower), and holds a gripper command (0 open to 255 closed). The orientation
-reference is constant (the upright grasp orientation); the controller uses it
-only in modes that hold the orientation. World frame, SI units. No I/O.
+A :class:`Trajectory` is a list of :class:`Move` s played back to back; each
+moves the tool's position along a minimum-jerk (quintic) profile between two
+points [m] in a duration [s] that depends on the handling mode
+(``ModeParams.duration_scale``: careful is slower), and holds a gripper
+command (0 open to 255 closed). The orientation reference is constant (the
+upright grasp orientation); the controller uses it only in modes, or moves,
+that hold the orientation. :class:`TaskParams` (timing and geometry) comes
+from ``robot.task`` of ``workflow/config.yaml`` (:meth:`TaskParams.from_config`).
+
+World frame of the scene, SI units (m, s). No I/O.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+from typing import Any
 
 import numpy as np
 
-from carefulness.robot.controller import ModeParams, TaskTarget
+from carefulness.errors import ConfigError, RobotModelError
+from carefulness.robot.modes import ModeParams, section_values
+from carefulness.robot.controller import TaskTarget
 
-__all__ = ["Segment", "TaskParams", "Trajectory", "min_jerk", "pick_and_place", "point_to_point"]
+__all__ = ["Move", "TaskParams", "Trajectory", "min_jerk", "pick_and_place", "point_to_point"]
 
 
 def min_jerk(p0: np.ndarray, p1: np.ndarray, duration: float, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -33,9 +42,9 @@ def min_jerk(p0: np.ndarray, p1: np.ndarray, duration: float, t: float) -> tuple
 
 @dataclass(frozen=True)
 class TaskParams:
-    """Timing and geometry of the task layer (SI units); the mode scales durations.
+    """Timing and geometry of the pick and place (SI units); the mode scales durations.
 
-    ``mean_speed`` [m/s] sets a segment's base duration from its length, never
+    ``mean_speed`` [m/s] sets a move's base duration from its length, never
     below ``min_duration`` [s]; ``grip_time`` [s] is the pause while the gripper
     closes or opens; ``grasp_height`` [m] is the grasp point above the cup's
     base; ``approach_offset`` [m] is the stand-off behind the cup along -x;
@@ -46,10 +55,13 @@ class TaskParams:
     speed of the move in around the cup (a fast move in lets the closing
     fingers push the cup forward).
 
-    The defaults give a human-speed pick and place (the cup 0.45 m from the
-    table to the shelf): about 3.3 s not careful, 4.6 s careful
-    (``duration_scale`` 1.5); the Robotiq 2F-85 closes the few millimetres
-    onto the cup well within ``grip_time``.
+    The workflow reads them from ``robot.task`` (:meth:`from_config`); the
+    defaults are the same values, for tests and benchmarks (a test checks
+    they equal ``workflow/config.yaml``). They give a human-speed pick and
+    place (the cup 0.45 m from the table to the shelf, the tool starting at
+    the ready pose): about 3.6 s not careful (``duration_scale`` 1.0), 4.7 s
+    careful (``duration_scale`` 1.4); the Robotiq 2F-85 closes the few
+    millimetres onto the cup well within ``grip_time``.
     """
 
     mean_speed: float = 0.5
@@ -62,13 +74,35 @@ class TaskParams:
     reorient_time: float = 0.2
     fine_speed: float = 0.25
 
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not math.isfinite(v) or v < 0 or (f.name in ("mean_speed", "fine_speed") and v == 0):
+                kind = "positive" if f.name in ("mean_speed", "fine_speed") else "non-negative"
+                raise RobotModelError(f"TaskParams.{f.name} must be a finite {kind} number, got {v!r}")
+
+    @classmethod
+    def from_config(cls, robot_cfg: Mapping[str, Any]) -> TaskParams:
+        """The task parameters of the config's ``robot`` section (its ``task`` mapping, every field).
+
+        Raises :class:`carefulness.errors.ConfigError` naming the key when one
+        is missing, unknown or not a number in range.
+        """
+        if not isinstance(robot_cfg, Mapping) or "task" not in robot_cfg:
+            raise ConfigError("config key 'robot.task' is missing (see workflow/config.yaml)")
+        values = section_values(cls, robot_cfg["task"], "robot.task")
+        try:
+            return cls(**values)
+        except RobotModelError as exc:
+            raise ConfigError(f"robot.task: {exc.reason}") from None
+
     def duration(self, distance: float, mode: ModeParams) -> float:
-        """Duration [s] of a segment of ``distance`` [m] in ``mode``."""
+        """Duration [s] of a move of ``distance`` [m] in ``mode``."""
         return max(self.min_duration, distance / self.mean_speed) * mode.duration_scale
 
 
 @dataclass(frozen=True)
-class Segment:
+class Move:
     """One straight minimum-jerk move of the tool from ``start`` to ``end`` [m] in ``duration`` [s],
     with the gripper command ``gripper`` (0 open, 255 closed) held throughout.
     ``orientation_required`` False lets a mode that leaves the orientation free do so here."""
@@ -82,32 +116,32 @@ class Segment:
 
 
 class Trajectory:
-    """Segments played back to back, with a constant orientation reference ``rot`` (3, 3)."""
+    """Moves played back to back, with a constant orientation reference ``rot`` (3, 3)."""
 
-    def __init__(self, segments: list[Segment], rot: np.ndarray) -> None:
-        if not segments:
-            raise ValueError("a trajectory needs at least one segment")
-        self.segments = segments
+    def __init__(self, moves: list[Move], rot: np.ndarray) -> None:
+        if not moves:
+            raise RobotModelError("a trajectory needs at least one move")
+        self.moves = moves
         self.rot = np.asarray(rot, float)
-        self._t0 = np.cumsum([0.0] + [s.duration for s in segments])
+        self._t0 = np.cumsum([0.0] + [s.duration for s in moves])
 
     @property
     def duration(self) -> float:
         """Total duration [s]."""
         return float(self._t0[-1])
 
-    def segment_at(self, t: float) -> int:
-        """Index of the segment active at time ``t`` [s] (the last one after the end)."""
+    def move_at(self, t: float) -> int:
+        """Index of the move active at time ``t`` [s] (the last one after the end)."""
         i = int(np.searchsorted(self._t0, t, side="right")) - 1
-        return min(max(i, 0), len(self.segments) - 1)
+        return min(max(i, 0), len(self.moves) - 1)
 
     def sample(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The references at many times at once (vectorised :meth:`__call__`, same numbers up to
-        rounding): ``pos``, ``vel``, ``acc`` (n, 3) [m, m/s, m/s^2] and the segment index (n,)."""
+        rounding): ``pos``, ``vel``, ``acc`` (n, 3) [m, m/s, m/s^2] and the move index (n,)."""
         times = np.asarray(times, float)
-        idx = np.clip(np.searchsorted(self._t0, times, side="right") - 1, 0, len(self.segments) - 1)
+        idx = np.clip(np.searchsorted(self._t0, times, side="right") - 1, 0, len(self.moves) - 1)
         pos, vel, acc = np.empty((times.size, 3)), np.empty((times.size, 3)), np.empty((times.size, 3))
-        for i, s in enumerate(self.segments):
+        for i, s in enumerate(self.moves):
             sel = idx == i
             if not sel.any():
                 continue
@@ -123,9 +157,9 @@ class Trajectory:
         return pos, vel, acc, idx
 
     def __call__(self, t: float) -> tuple[TaskTarget, float, str]:
-        """The tool target, gripper command and segment name at time ``t`` [s]."""
-        i = self.segment_at(t)
-        s = self.segments[i]
+        """The tool target, gripper command and move name at time ``t`` [s]."""
+        i = self.move_at(t)
+        s = self.moves[i]
         p, v, a = min_jerk(s.start, s.end, s.duration, t - self._t0[i])
         target = TaskTarget(pos=p, vel=v, acc=a, rot=self.rot, orientation_required=s.orientation_required)
         return target, s.gripper, s.name
@@ -139,7 +173,7 @@ def point_to_point(
     params = params or TaskParams()
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     T = params.duration(float(np.linalg.norm(goal - start)), mode)
-    return Trajectory([Segment("move", start, goal, T, gripper, orientation_required=False)], rot)
+    return Trajectory([Move("move", start, goal, T, gripper, orientation_required=False)], rot)
 
 
 def pick_and_place(
@@ -154,7 +188,7 @@ def pick_and_place(
     close_cmd: float = 255.0,
 ) -> Trajectory:
     """The side-grasp pick and place: approach behind the cup, move in, close, lift, move above
-    the place (the only segment whose orientation a mode may leave free), reorient (pause until
+    the place (the only move whose orientation a mode may leave free), reorient (pause until
     the cup is upright), descend, open, retreat. ``cup_pos`` / ``place_pos`` [m] are base-centre points."""
     p = params or TaskParams()
     up = np.array([0.0, 0.0, 1.0])
@@ -172,7 +206,7 @@ def pick_and_place(
         ("open", place, open_cmd),
         ("retreat", place + back, open_cmd),
     ]
-    segs: list[Segment] = []
+    moves: list[Move] = []
     here = np.asarray(start, float)
     for name, there, cmd in waypoints:
         if name in ("close", "open"):
@@ -185,6 +219,6 @@ def pick_and_place(
             T = p.duration(float(np.linalg.norm(there - here)), mode)
         # Only the transport is left to the mode; grasping, lifting, lowering and releasing need
         # the grasp orientation.
-        segs.append(Segment(name, here, there, T, cmd, orientation_required=name != "transfer"))
+        moves.append(Move(name, here, there, T, cmd, orientation_required=name != "transfer"))
         here = there
-    return Trajectory(segs, rot)
+    return Trajectory(moves, rot)
