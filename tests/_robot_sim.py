@@ -8,7 +8,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from carefulness.robot.controller import QPController
+from carefulness.robot.qp.controller import QPController
 from carefulness.robot.dynamics import ArmDynamics
 from carefulness.robot.scene import TOOL_UP, Scene, build_scene, tilt_deg
 

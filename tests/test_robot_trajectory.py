@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from _robot_sim import make_sim
-from carefulness.robot.controller import QPController
+from carefulness.robot.qp.controller import QPController
 from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
 from carefulness.errors import ConfigError, RobotModelError
 from carefulness.robot.scene import DEFAULT_CUP_POS, DEFAULT_PLACE_POS, GRASP_ROT, GRIPPER_CLOSED, READY_POS

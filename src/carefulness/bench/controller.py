@@ -30,7 +30,7 @@ def run(n_steps: int = 5000, seed: int = 0) -> dict:
     step + controller at the 1 ms step (gripper attached, empty cup), the same
     with the liquid proxy in the cup, and the baselines with ratios.
     """
-    from carefulness.robot.controller import QPController, TaskTarget
+    from carefulness.robot.qp.controller import QPController, TaskTarget
     from carefulness.robot.modes import CAREFUL
     from carefulness.robot.dynamics import ArmDynamics
     from carefulness.robot.scene import build_scene

@@ -23,7 +23,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from carefulness.robot.controller import QPController, TaskTarget
+from carefulness.robot.qp.controller import QPController, TaskTarget
 from carefulness.robot.dynamics import ArmDynamics
 from carefulness.robot.liquid import LiquidParams, liquid_body_ids, spilled_mask
 from carefulness.errors import RobotModelError

@@ -23,7 +23,7 @@ import numpy as np
 
 from carefulness.errors import ConfigError, RobotModelError
 from carefulness.robot.modes import ModeParams, section_values
-from carefulness.robot.controller import TaskTarget
+from carefulness.robot.qp.controller import TaskTarget
 
 __all__ = ["Move", "TaskParams", "Trajectory", "min_jerk", "pick_and_place", "point_to_point"]
 

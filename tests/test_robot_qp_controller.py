@@ -1,10 +1,10 @@
-"""The QP controller in real MuJoCo physics (mj_step at 1 kHz with the controller's torques)."""
+"""robot/qp/controller.py: the QP controller in real MuJoCo physics (mj_step at 1 kHz with its torques)."""
 
 import numpy as np
 import pytest
 
 from _robot_sim import make_sim
-from carefulness.robot.controller import QPController, TaskTarget, acceleration_bounds
+from carefulness.robot.qp.controller import QPController, TaskTarget
 from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
 from carefulness.robot.scene import GRASP_ROT
 from carefulness.robot.trajectory import point_to_point
@@ -69,11 +69,16 @@ def test_torque_limits_too_low_for_gravity_trigger_fallback(sim):
     assert np.all(np.abs(log["tau"]) <= 0.5 + 1e-12)
 
 
-def test_acceleration_bounds_brake_before_limits():
-    q_min, q_max, vmax = -np.ones(7), np.ones(7), np.full(7, 2.0)
-    lo, hi = acceleration_bounds(np.zeros(7), np.zeros(7), q_min, q_max, vmax)
-    assert np.all(lo < 0) and np.all(hi > 0)
-    lo, hi = acceleration_bounds(np.full(7, 0.99), np.full(7, 1.0), q_min, q_max, vmax)
-    assert np.all(hi < 0)  # moving towards the upper limit: must decelerate
-    lo, hi = acceleration_bounds(np.full(7, 1.2), np.full(7, 1.0), q_min, q_max, vmax)  # beyond the limit
-    assert np.all(lo <= hi)
+def test_mode_switch_and_posture_are_settable(sim):
+    sim.scene.reset(sim.data)
+    ctrl = QPController(sim.dyn, CAREFUL, q_posture=sim.q)
+    pos, rot = sim.tool()
+    a = ctrl.step(sim.q, sim.qd, TaskTarget(pos=pos + 0.05, rot=rot))
+    ctrl.set_mode(NOT_CAREFUL)
+    assert ctrl.params is NOT_CAREFUL
+    b = ctrl.step(sim.q, sim.qd, TaskTarget(pos=pos + 0.05, rot=rot))
+    assert not np.allclose(a.qdd, b.qdd)  # higher position gains, orientation left free
+    ctrl.q_posture = sim.q + 0.1
+    np.testing.assert_array_equal(ctrl.q_posture, sim.q + 0.1)
+    with pytest.raises(ValueError, match="posture"):
+        ctrl.set_posture(np.full(7, np.nan))
