@@ -1,15 +1,47 @@
 """robot/pick_place.py: one simulated pick and place, both modes, with the liquid proxy."""
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
-from carefulness.robot.demo import simulate_pick_place
-from carefulness.robot.scene import DEFAULT_PLACE_POS
+from carefulness.errors import RobotModelError
+from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
+from carefulness.robot.pick_place import FILL_LEVELS, clear_cache, demo_runs, simulate_pick_place
+from carefulness.robot.scene import DEFAULT_CUP_POS, DEFAULT_PLACE_POS
+from carefulness.robot.trajectory import TaskParams
+
+MODES = {"careful": CAREFUL, "not_careful": NOT_CAREFUL}
+TASK = TaskParams()
+
+
+def run(mode, fill, cup=DEFAULT_CUP_POS, **kwargs):
+    return simulate_pick_place(MODES[mode], FILL_LEVELS[fill], cup, DEFAULT_PLACE_POS, task_params=TASK, **kwargs)
+
+
+@pytest.fixture(scope="module")
+def demo():
+    return demo_runs(MODES, TASK, record_every=50)
 
 
 @pytest.fixture(scope="module", params=["careful", "not_careful"])
-def full_run(request):
-    return simulate_pick_place(request.param, "full", record_every=50)
+def full_run(request, demo):
+    return demo[request.param]
+
+
+def test_demo_runs_are_one_careful_and_one_careless_full_cup(demo):
+    assert list(demo) == ["careful", "not_careful"]
+    for name, r in demo.items():
+        assert r.mode == name and r.fill_fraction == FILL_LEVELS["full"] and r.n_spheres > 0
+        tr = r.track
+        assert tr is not None and tr.liquid is not None and tr.liquid.shape[1] == r.n_spheres
+        n = tr.t.shape[0]
+        assert tr.body_pos.shape == (n, len(tr.body_names), 3) and tr.joint_torque.shape == (n, 7)
+        assert len(tr.move) == n and tr.move[0] == "approach" and tr.move[-1] == "retreat"
+        assert tr.liquid_radius == pytest.approx(0.005)
+    with pytest.raises(RobotModelError, match="not_careful"):
+        demo_runs({"careful": CAREFUL}, TASK)
 
 
 def test_pick_and_place_delivers_the_cup_upright_in_both_modes(full_run):
@@ -30,47 +62,52 @@ def test_careful_full_cup_spills_nothing_not_careful_spills(full_run):
 
 
 def test_empty_cup_never_spills_and_run_is_deterministic():
-    a = simulate_pick_place("not_careful", "empty", record_every=100)
-    assert a.n_spheres == 0 and a.spilled_fraction == 0.0 and a.placed
-    b = simulate_pick_place("not_careful", "empty", record_every=100)
+    a = run("not_careful", "empty", record_every=100)
+    assert a.n_spheres == 0 and a.spilled_fraction == 0.0 and a.placed and a.track.liquid is None
+    b = run("not_careful", "empty", record_every=100)
     assert a.cup_final_pos.tolist() == b.cup_final_pos.tolist()
     assert np.array_equal(a.track.joint_torque, b.track.joint_torque)
 
 
-def test_record_demo_writes_a_recording(tmp_path):
-    from carefulness.robot.demo import record_demo
-
-    out = tmp_path / "demo.rrd"
-    res = record_demo(out, record_every=100)
-    assert out.stat().st_size > 10_000
-    assert res["careful"].placed and res["not_careful"].placed
-
-
 def test_half_full_cup_does_not_spill_in_either_mode():
     for mode in ("careful", "not_careful"):
-        r = simulate_pick_place(mode, "half", with_track=False)
+        r = run(mode, "half", with_track=False)
         assert r.placed and r.n_spilled == 0, r.summary()
 
 
 @pytest.mark.parametrize("dx", [-0.05, 0.0, 0.05])
 @pytest.mark.parametrize("dy", [-0.05, 0.0, 0.05])
 def test_careful_full_cup_spills_nothing_across_the_pick_region(dx, dy):
-    from carefulness.robot.scene import DEFAULT_CUP_POS
-
     cup = (DEFAULT_CUP_POS[0] + dx, DEFAULT_CUP_POS[1] + dy, DEFAULT_CUP_POS[2])
-    r = simulate_pick_place("careful", "full", cup, with_track=False)
+    r = run("careful", "full", cup, with_track=False)
     assert r.placed and r.n_spilled == 0, r.summary()
 
 
 def test_a_run_does_not_depend_on_earlier_runs():
-    from carefulness.robot.demo import clear_cache
-
     clear_cache()
-    a = simulate_pick_place("careful", "full", (0.78, -0.12, 0.4), with_track=False)
-    simulate_pick_place("not_careful", "full", with_track=False)
-    simulate_pick_place("careful", "empty", (0.82, -0.18, 0.4), with_track=False)
-    b = simulate_pick_place("careful", "full", (0.78, -0.12, 0.4), with_track=False)
+    a = run("careful", "full", (0.78, -0.12, 0.4), with_track=False)
+    run("not_careful", "full", with_track=False)
+    run("careful", "empty", (0.82, -0.18, 0.4), with_track=False)
+    b = run("careful", "full", (0.78, -0.12, 0.4), with_track=False)
     assert a.cup_final_pos.tolist() == b.cup_final_pos.tolist()
     assert (a.peak_cup_tilt_deg, a.n_spilled, a.peak_cup_acc_m_s2) == (b.peak_cup_tilt_deg, b.n_spilled, b.peak_cup_acc_m_s2)
     assert a.controller_time_s > 0 and a.physics_time_s > 0
     assert a.controller_time_s + a.physics_time_s <= a.wall_time_s
+
+
+def test_bad_arguments_raise_a_domain_error():
+    for kwargs, match in (({"mode": "careful"}, "ModeParams"), ({"fill_fraction": "full"}, "fill_fraction"),
+                          ({"fill_fraction": 1.5}, "fill_fraction"), ({"cup_pos": (0.8, 0.0)}, "3-vectors"),
+                          ({"task_params": None}, "TaskParams"), ({"record_every": 0}, "record_every")):
+        args = {"mode": CAREFUL, "fill_fraction": 0.9, "cup_pos": DEFAULT_CUP_POS, "place_pos": DEFAULT_PLACE_POS,
+                "task_params": TASK, **kwargs}
+        with pytest.raises(RobotModelError, match=match):
+            simulate_pick_place(args.pop("mode"), args.pop("fill_fraction"), args.pop("cup_pos"),
+                                args.pop("place_pos"), **args)
+
+
+def test_the_robot_package_never_imports_the_recordings():
+    # robot/ hands plain data to carefulness.record; importing it must not load the recording module (or rerun).
+    code = ("import sys, carefulness.robot.pick_place, carefulness.robot.calibration; "
+            "assert 'carefulness.record' not in sys.modules and 'rerun' not in sys.modules, sorted(sys.modules)")
+    subprocess.run([sys.executable, "-c", code], check=True)

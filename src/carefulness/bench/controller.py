@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import time
 import warnings
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -22,8 +23,8 @@ def _stats(x: list[float]) -> dict[str, float]:
     return {"median_us": float(np.median(a)), "p99_us": float(np.percentile(a, 99))}
 
 
-def run(n_steps: int = 5000, seed: int = 0) -> dict:
-    """Closed-loop run with the gripper attached: random reachable targets, careful mode.
+def run(n_steps: int = 5000, seed: int = 0) -> dict[str, Any]:
+    """Closed-loop run with the gripper attached: random reachable targets, careful mode (library default).
 
     Returns medians and p99s of one control step (Pinocchio terms + QP) split
     into its parts, the real-time factors of ``mj_step`` alone and of

@@ -3,8 +3,9 @@
 For a sample of trials (from ``results/trials.parquet`` when given, else
 synthetic reaches), times the paper classifier's streaming ``step`` over the
 trial at the capture rate, then one simulated pick and place at 1 kHz in the
-decided mode, whose result carries the summed wall time of the control steps
-(Pinocchio + QP) and of ``mj_step``. Reported as medians over trials, with the
+decided mode (the library's default modes and task timing, which a test
+keeps equal to ``workflow/config.yaml``), whose result carries the summed wall
+time of the control steps (Pinocchio + QP) and of ``mj_step``. Reported as medians over trials, with the
 share of each part and the ratio to a baseline measured in the same process
 (one bare ``mj_step`` of the scene, times the number of physics steps).
 """
@@ -53,8 +54,10 @@ def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: i
     import mujoco
 
     from carefulness.belief import PaperClassifier
-    from carefulness.robot.demo import simulate_pick_place
-    from carefulness.robot.scene import build_scene
+    from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
+    from carefulness.robot.pick_place import FILL_LEVELS, simulate_pick_place
+    from carefulness.robot.scene import DEFAULT_CUP_POS, DEFAULT_PLACE_POS, build_scene
+    from carefulness.robot.trajectory import TaskParams
 
     if models is None:
         from carefulness.bench.classifier import _ReachGMR
@@ -69,6 +72,7 @@ def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: i
     for _ in range(2000):
         mujoco.mj_step(m, d)
     bare_step_s = (time.perf_counter() - t0) / 2000
+    task = TaskParams()
     rows = []
     for key, x, xd, cond in _trials(trials, n_trials, seed):
         clf.reset()
@@ -78,10 +82,11 @@ def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: i
         t_clf = time.perf_counter() - t0
         mode = "careful" if clf.beliefs[1] >= clf.beliefs[0] else "not_careful"
         t0 = time.perf_counter()
-        res = simulate_pick_place(mode, cond, with_track=False)
+        res = simulate_pick_place(CAREFUL if mode == "careful" else NOT_CAREFUL, FILL_LEVELS[cond],
+                                  DEFAULT_CUP_POS, DEFAULT_PLACE_POS, task_params=task, with_track=False)
         t_total = time.perf_counter() - t0
-        ctrl = getattr(res, "controller_time_s", float("nan"))
-        phys = getattr(res, "physics_time_s", float("nan"))
+        ctrl = res.controller_time_s
+        phys = res.physics_time_s
         n_phys = int(round(res.completion_time_s / 0.001))
         rows.append({
             "trial": key, "mode": mode, "fill": cond, "capture_steps": int(x.size), "physics_steps": n_phys,

@@ -53,6 +53,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from carefulness.errors import RobotModelError
 from carefulness.robot.cup import CUP, CUP_BODY, CupGeometry
 
 __all__ = [
@@ -99,13 +100,13 @@ class LiquidParams:
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.fill_fraction <= 1.0:
-            raise ValueError(f"LiquidParams.fill_fraction must be in [0, 1], got {self.fill_fraction}")
+            raise RobotModelError(f"LiquidParams.fill_fraction must be in [0, 1], got {self.fill_fraction}")
         if self.radius <= 0 or self.density <= 0:
-            raise ValueError("LiquidParams: radius and density must be positive")
+            raise RobotModelError("LiquidParams: radius and density must be positive")
         if not 0 <= self.n_spheres <= MAX_SPHERES:
-            raise ValueError(f"LiquidParams.n_spheres must be in [0, {MAX_SPHERES}]")
+            raise RobotModelError(f"LiquidParams.n_spheres must be in [0, {MAX_SPHERES}]")
         if self.n_facets < 3:
-            raise ValueError("LiquidParams.n_facets must be at least 3")
+            raise RobotModelError("LiquidParams.n_facets must be at least 3")
 
     def count(self, cup: CupGeometry = CUP) -> int:
         """Number of spheres for this fill level (:func:`fill_spheres`)."""
@@ -168,7 +169,7 @@ def add_liquid(
     n = p.count(cup)
     cup_body = spec.body(cup_body_name)
     if cup_body is None:
-        raise ValueError(f"the spec has no body {cup_body_name!r} to pour the liquid into")
+        raise RobotModelError(f"the spec has no body {cup_body_name!r} to pour the liquid into")
     both = 1 | LIQUID_BIT
     for g in spec.geoms:
         if g.name in ("floor", "table", "shelf"):
@@ -283,7 +284,7 @@ def _cone_surfaces(model: mujoco.MjModel, n: int, cup: CupGeometry) -> tuple[np.
     for i in range(n):
         g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, f"cup_cone{i}_flat")
         if g < 0:
-            raise ValueError(f"the model has no cone for sphere {i}; build it with add_liquid")
+            raise RobotModelError(f"the model has no cone for sphere {i}; build it with add_liquid")
         flat[i] = model.geom_size[g][0] - 0.0005
         z[i] = model.geom_pos[g][2] + model.geom_size[g][2]
         tan[i] = (cup.height - z[i]) / (cup.inner_radius - flat[i])

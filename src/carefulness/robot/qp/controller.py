@@ -31,6 +31,7 @@ import numpy as np
 import pinocchio as pin
 from proxsuite import proxqp
 
+from carefulness.errors import RobotModelError
 from carefulness.robot.dynamics import ArmDynamics
 from carefulness.robot.modes import CAREFUL, ModeParams
 from carefulness.robot.qp.limits import AccelerationBounds, TorqueBox
@@ -173,7 +174,7 @@ class QPController:
         """Set the posture [rad] of the null-space term (finite, 7 values)."""
         qp = np.array(q_posture, dtype=float).reshape(_N)
         if not np.all(np.isfinite(qp)):
-            raise ValueError("the posture must be 7 finite joint angles [rad]")
+            raise RobotModelError("the posture must be 7 finite joint angles [rad]")
         self._obj.posture.set_posture(qp)
 
     @property

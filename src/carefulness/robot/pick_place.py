@@ -1,33 +1,37 @@
-"""One simulated pick and place of the cup, as data: :func:`simulate_pick_place`; and a demo recording.
+"""One simulated pick and place of the cup, as data: :func:`simulate_pick_place`.
 
 :func:`simulate_pick_place` builds the workcell (optionally with the liquid
-proxy in the cup), runs the QP controller in MuJoCo physics along the
-pick-and-place task of the requested mode and returns a
-:class:`PickPlaceResult`: outcome (cup error at the place, tilt, spilled
-fraction), timing, controller statistics and a sampled track of the bodies
-for recording. It is deterministic: the same inputs give identical floats
-(MuJoCo and ProxSuite run single-threaded; nothing random is used).
+proxy in the cup), runs the QP controller (:mod:`carefulness.robot.qp`) in
+MuJoCo physics at 1 kHz along the pick-and-place trajectory of the requested
+mode and returns a :class:`PickPlaceResult`: outcome (cup error at the place,
+tilt, spilled fraction), timing, controller statistics and a sampled
+:class:`PickPlaceTrack` of the bodies (plain arrays; turn it into a recording
+with ``carefulness.record.RobotTrack.from_track``). It is deterministic: the
+same inputs give identical floats (MuJoCo and ProxSuite run single-threaded;
+nothing random is used). :func:`demo_runs` is the robot demo: one careful and
+one not-careful pick and place of a full cup.
 
-:func:`record_demo` runs one careful and one not-careful pick and place of a
-full cup and saves them in one Rerun recording (``rerun`` is imported only
-there). SI units, world frame of the simulation.
+SI units (m, s, rad; tilts in degrees), world frame of the simulation
+(:mod:`carefulness.robot.scene`). No file I/O, nothing of Rerun.
 """
 
 from __future__ import annotations
 
 import time
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
+from typing import Any
 
 import mujoco
 import numpy as np
 
-from carefulness.robot.qp.controller import QPController, TaskTarget
-from carefulness.robot.dynamics import ArmDynamics
-from carefulness.robot.liquid import LiquidParams, liquid_body_ids, spilled_mask
 from carefulness.errors import RobotModelError
 from carefulness.robot.cup import CUP, CUP_BODY
+from carefulness.robot.dynamics import ArmDynamics
+from carefulness.robot.liquid import LiquidParams, liquid_body_ids, spilled_mask
+from carefulness.robot.modes import MODE_NAMES, ModeParams
+from carefulness.robot.qp.controller import QPController, TaskTarget
 from carefulness.robot.scene import (
     DEFAULT_CUP_POS,
     DEFAULT_PLACE_POS,
@@ -38,79 +42,54 @@ from carefulness.robot.scene import (
     build_scene,
     tilt_deg,
 )
-from carefulness.robot.modes import CAREFUL, NOT_CAREFUL, ModeParams
 from carefulness.robot.trajectory import TaskParams, pick_and_place
 
 __all__ = [
-    "MODES", "PickPlaceResult", "PickPlaceTrack", "clear_cache", "mode_params", "record_demo", "simulate_pick_place",
+    "FILL_LEVELS", "SETTLE_AFTER_S", "PickPlaceResult", "PickPlaceTrack", "clear_cache", "demo_runs",
+    "simulate_pick_place",
 ]
 
-#: Handling modes by name (the classifier's labels).
-MODES: dict[str, ModeParams] = {"careful": CAREFUL, "not_careful": NOT_CAREFUL}
 #: Fill level per condition (fraction of the cup's inner height).
 FILL_LEVELS: dict[str, float] = {"empty": 0.0, "half": 0.5, "full": 0.9}
 #: Time [s] simulated after the end of the task so the released cup comes to rest.
 SETTLE_AFTER_S = 0.3
 
 
-def mode_params(mode: str | ModeParams) -> ModeParams:
-    """:class:`ModeParams` of a mode name (``careful``, ``not_careful``) or the params themselves."""
-    if isinstance(mode, ModeParams):
-        return mode
-    try:
-        return MODES[mode]
-    except KeyError as exc:
-        raise ValueError(f"unknown handling mode {mode!r}; expected one of {sorted(MODES)}") from exc
-
-
-def _fill_fraction(fill: str | float) -> float:
-    if isinstance(fill, str):
-        try:
-            return FILL_LEVELS[fill]
-        except KeyError as exc:
-            raise ValueError(f"unknown fill {fill!r}; expected one of {sorted(FILL_LEVELS)} or a fraction") from exc
-    return float(fill)
-
-
 @dataclass(eq=False)
 class PickPlaceTrack:
-    """The run sampled every ``record_every`` steps (plain arrays).
+    """The run sampled every ``record_every`` physics steps (plain arrays, world frame).
 
-    ``t`` (T,) [s]; ``body_names`` (nb); ``body_pos`` (T, nb, 3) [m];
+    ``t`` (T,) [s] sim time after each sampled step; ``body_names`` (nb) the
+    arm's links and the gripper's bodies; ``body_pos`` (T, nb, 3) [m];
     ``body_quat`` (T, nb, 4) xyzw; ``shapes`` per body: ``(kind, size,
     offset, quat_xyzw)`` in the body frame (``box`` half-extents, ``sphere``
-    radius, ``capsule`` (radius, half-length) along the local z; gripper
+    radius, ``capsule`` (radius, half-length) along the local z [m]; gripper
     meshes as their bounding boxes); ``cup_pos`` (T, 3) [m] the cup's
     *centre* (half its height above its base), ``cup_quat`` (T, 4) xyzw;
-    ``liquid`` (T, n, 3) [m] or None; ``joint_torque`` (T, 7) [N m];
-    ``gripper_tilt_deg`` (T,); ``qp_time_us`` (T,); ``segment`` (T,) task
-    segment names.
+    ``liquid`` (T, n, 3) [m] sphere centres or None (no liquid);
+    ``joint_torque`` (T, 7) [N m]; ``gripper_tilt_deg`` (T,) [deg];
+    ``qp_time_us`` (T,) [us] (wall clock, not reproducible); ``move`` (T,)
+    the trajectory's move names; ``cup_size`` (outer radius, height) [m];
+    ``liquid_radius`` [m] of the liquid spheres.
+
+    The field names match :class:`carefulness.record.RobotTrack`, which is
+    built from it with ``RobotTrack.from_track``.
     """
 
     t: np.ndarray
     body_names: list[str]
     body_pos: np.ndarray
     body_quat: np.ndarray
-    shapes: list[list[tuple]]
+    shapes: list[list[tuple[Any, ...]]]
     cup_pos: np.ndarray
     cup_quat: np.ndarray
     liquid: np.ndarray | None
     joint_torque: np.ndarray
     gripper_tilt_deg: np.ndarray
     qp_time_us: np.ndarray
-    segment: list[str]
+    move: list[str]
     cup_size: tuple[float, float] = (CUP.outer_radius, CUP.height)
-
-    def to_robot_track(self, time_offset_s: float = 0.0):
-        """This track as a :class:`carefulness.record.RobotTrack` (imports the recording module)."""
-        from carefulness.record import RobotTrack
-
-        return RobotTrack(
-            t=self.t, body_names=self.body_names, body_pos=self.body_pos, body_quat=self.body_quat,
-            shapes=self.shapes, cup_pos=self.cup_pos, cup_quat=self.cup_quat,
-            joint_torque=self.joint_torque, gripper_tilt_deg=self.gripper_tilt_deg, liquid=self.liquid,
-            time_offset_s=time_offset_s, cup_size=self.cup_size,
-        )
+    liquid_radius: float = LiquidParams().radius
 
 
 @dataclass(eq=False)
@@ -134,7 +113,8 @@ class PickPlaceResult:
     of the run's stepping loop; ``controller_time_s``: the sum of the control
     steps' wall time (Pinocchio + QP) and ``physics_time_s``: the sum of the
     ``mj_step`` wall time (the rest of ``wall_time_s`` is the loop's own
-    bookkeeping and recording); ``track``: the sampled run.
+    bookkeeping and recording); ``track``: the sampled run (None when not
+    asked for); ``cup_final_pos`` (3,) [m] the cup's base centre at the end.
     """
 
     mode: str
@@ -180,9 +160,9 @@ def _quat_xyzw(wxyz: np.ndarray) -> np.ndarray:
     return np.concatenate([wxyz[..., 1:], wxyz[..., :1]], axis=-1)
 
 
-def _body_shapes(model: mujoco.MjModel, body: int) -> list[tuple]:
+def _body_shapes(model: mujoco.MjModel, body: int) -> list[tuple[Any, ...]]:
     """Visual shapes of one body in its frame (arm capsules; gripper meshes as bounding boxes)."""
-    out: list[tuple] = []
+    out: list[tuple[Any, ...]] = []
     for g in range(model.ngeom):
         if model.geom_bodyid[g] != body:
             continue
@@ -216,7 +196,7 @@ class _Cell:
     liq_offset: np.ndarray  # (n, 3) liquid body positions relative to the cup's base centre [m]
     place_site: int
     rec_bodies: list[int]
-    shapes: list[list[tuple]]
+    shapes: list[list[tuple[Any, ...]]]
 
 
 _CELLS: dict[LiquidParams | None, _Cell] = {}
@@ -284,35 +264,48 @@ def _index(adr: np.ndarray) -> slice | np.ndarray:
 
 
 def simulate_pick_place(
-    mode: str | ModeParams = "careful",
-    fill: str | float = "full",
-    cup_pos: np.ndarray | tuple[float, float, float] = DEFAULT_CUP_POS,
-    place_pos: np.ndarray | tuple[float, float, float] = DEFAULT_PLACE_POS,
+    mode: ModeParams,
+    fill_fraction: float,
+    cup_pos: np.ndarray | tuple[float, float, float],
+    place_pos: np.ndarray | tuple[float, float, float],
     *,
+    task_params: TaskParams,
     liquid_params: LiquidParams | None = None,
-    task_params: TaskParams | None = None,
     record_every: int = 10,
     with_track: bool = True,
 ) -> PickPlaceResult:
-    """Simulate one pick and place of the cup in ``mode`` with the cup filled to ``fill``.
+    """Simulate one pick and place of the cup in ``mode`` with the cup filled to ``fill_fraction``.
 
-    ``mode``: ``"careful"``, ``"not_careful"`` or a :class:`ModeParams`;
-    ``fill``: ``"empty"`` / ``"half"`` / ``"full"`` or a fraction of the cup's
-    inner height (0: no liquid spheres at all); ``cup_pos``, ``place_pos`` [m]:
-    the cup's base centre before and the place point; ``liquid_params``: the
-    sphere proxy (its ``fill_fraction`` is replaced by ``fill``);
-    ``task_params``: timing and geometry of the task; ``record_every``: track
-    sampling period in physics steps (1 ms each). Physics at 1 kHz, one QP per
-    physics step.
+    ``mode``: the handling mode (``modes_from_config(robot_cfg)[label]``, or
+    :data:`~carefulness.robot.modes.CAREFUL` / :data:`~carefulness.robot.modes.NOT_CAREFUL`);
+    ``fill_fraction``: liquid level as a fraction of the cup's inner height,
+    in [0, 1] (0: no liquid spheres at all; :data:`FILL_LEVELS` maps the
+    conditions); ``cup_pos``, ``place_pos`` [m, world]: the cup's base centre
+    before and the place point (:data:`~carefulness.robot.scene.DEFAULT_CUP_POS`,
+    :data:`~carefulness.robot.scene.DEFAULT_PLACE_POS`); ``task_params``:
+    timing and geometry of the task (``TaskParams.from_config(robot_cfg)``);
+    ``liquid_params``: the sphere proxy (default :class:`LiquidParams`; its
+    ``fill_fraction`` is replaced by ``fill_fraction``); ``record_every``:
+    track sampling period in physics steps (1 ms each); ``with_track``: keep
+    the sampled track. Physics at 1 kHz, one QP per physics step.
 
     The compiled workcell is kept per liquid configuration (:func:`clear_cache`
     forgets it): a run moves the cup and its liquid to ``cup_pos`` and starts
     from fresh simulation data, so its numbers do not depend on earlier runs.
+    Raises :class:`RobotModelError` on bad arguments.
     """
-    params = mode_params(mode)
-    ff = _fill_fraction(fill)
+    if not isinstance(mode, ModeParams):
+        raise RobotModelError(f"mode must be a ModeParams (see carefulness.robot.modes), got {mode!r}")
+    if not isinstance(task_params, TaskParams):
+        raise RobotModelError(f"task_params must be a TaskParams, got {task_params!r}")
+    if isinstance(fill_fraction, (bool, str)) or not isinstance(fill_fraction, (int, float, np.floating)):
+        raise RobotModelError(
+            f"fill_fraction must be a number in [0, 1] (FILL_LEVELS maps the conditions), got {fill_fraction!r}"
+        )
+    params = mode
+    ff = float(fill_fraction)
     if record_every < 1:
-        raise ValueError(f"record_every must be a positive number of steps, got {record_every}")
+        raise RobotModelError(f"record_every must be a positive number of steps, got {record_every}")
     lp = liquid_params or LiquidParams()
     lp = LiquidParams(**{**lp.__dict__, "fill_fraction": ff})
     cup_xyz = np.array(cup_pos, float).reshape(-1)
@@ -423,7 +416,8 @@ def simulate_pick_place(
             joint_torque=np.array(samples["tau"]),
             gripper_tilt_deg=np.array(samples["tilt"]),
             qp_time_us=np.array(samples["qp"]),
-            segment=samples["seg"],
+            move=samples["seg"],
+            liquid_radius=lp.radius,
         )
     return PickPlaceResult(
         mode=params.name,
@@ -455,71 +449,22 @@ def simulate_pick_place(
     )
 
 
-def record_demo(rrd_path: str | Path, *, record_every: int = 20) -> dict[str, PickPlaceResult]:
-    """Run one careful and one not-careful pick and place of a full cup and save them in one
-    Rerun recording at ``rrd_path`` (written to a temporary name, then renamed).
+def demo_runs(
+    modes: Mapping[str, ModeParams], task_params: TaskParams, *, record_every: int = 20
+) -> dict[str, PickPlaceResult]:
+    """The robot demo: one careful and one not-careful pick and place of a full cup, with tracks.
 
-    Entities, per run ``<mode>`` (``careful``, ``not_careful``), on the ``time``
-    timeline [s] of that run's sim time: ``/<mode>/robot/<body>`` transforms
-    with static boxes / capsules, ``/<mode>/cup`` transform + cylinder,
-    ``/<mode>/liquid`` points, ``/<mode>/plots/torque/tau_<j>`` [N m],
-    ``/<mode>/plots/qp_time_us``, ``/<mode>/plots/gripper_tilt_deg``.
-    Returns the two results.
+    ``modes`` holds ``careful`` and ``not_careful`` (``modes_from_config(robot_cfg)``);
+    the cup starts at :data:`~carefulness.robot.scene.DEFAULT_CUP_POS` filled to
+    ``FILL_LEVELS["full"]`` and goes to :data:`~carefulness.robot.scene.DEFAULT_PLACE_POS`;
+    ``record_every``: track sampling period [physics steps]. Returns the two
+    results by mode name (careful first).
     """
-    import rerun as rr
-
-    from carefulness.atomic import atomic_path
-
-    results = {m: simulate_pick_place(m, "full", record_every=record_every) for m in ("careful", "not_careful")}
-    with atomic_path(rrd_path) as tmp:
-        rec = rr.RecordingStream("carefulness:robot_demo", recording_id="carefulness-robot-demo",
-                                 send_properties=False)
-        rec.set_log_time_enabled(False)
-        rec.save(tmp)
-        for mode, res in results.items():
-            tr = res.track
-            assert tr is not None
-            idx = [rr.TimeColumn("time", duration=tr.t)]
-            for b, name in enumerate(tr.body_names):
-                ent = f"/{mode}/robot/{rr.escape_entity_path_part(name)}"
-                rec.send_columns(ent, indexes=idx, columns=rr.Transform3D.columns(
-                    translation=tr.body_pos[:, b], quaternion=tr.body_quat[:, b]))
-                boxes = [s for s in tr.shapes[b] if s[0] == "box"]
-                caps = [s for s in tr.shapes[b] if s[0] == "capsule"]
-                if boxes:
-                    rec.log(ent, rr.Boxes3D(half_sizes=[s[1] for s in boxes], centers=[s[2] for s in boxes],
-                                            quaternions=[s[3] for s in boxes], fill_mode="solid",
-                                            colors=[(200, 200, 210)]), static=True)
-                if caps:
-                    quats = np.array([s[3] for s in caps])
-                    half = np.array([s[1][1] for s in caps])
-                    Rz = np.array([_rot_z(q) for q in quats])
-                    rec.log(ent, rr.Capsules3D(lengths=2 * half, radii=[s[1][0] for s in caps],
-                                               translations=np.array([s[2] for s in caps]) - Rz * half[:, None],
-                                               quaternions=quats, colors=[(255, 107, 10)]), static=True)
-            rec.send_columns(f"/{mode}/cup", indexes=idx, columns=rr.Transform3D.columns(
-                translation=tr.cup_pos, quaternion=tr.cup_quat))
-            rec.log(f"/{mode}/cup", rr.Cylinders3D(lengths=[tr.cup_size[1]], radii=[tr.cup_size[0]],
-                                                   colors=[(220, 40, 40)]), static=True)
-            if tr.liquid is not None:
-                n_t, n_p, _ = tr.liquid.shape
-                rec.log(f"/{mode}/liquid", rr.Points3D.from_fields(radii=[LiquidParams().radius], colors=[(60, 140, 230)]),
-                        static=True)
-                rec.send_columns(f"/{mode}/liquid", indexes=idx, columns=rr.Points3D.columns(
-                    positions=tr.liquid.reshape(-1, 3)).partition([n_p] * n_t))
-            for j in range(7):
-                rec.send_columns(f"/{mode}/plots/torque/tau_{j + 1}", indexes=idx,
-                                 columns=rr.Scalars.columns(scalars=tr.joint_torque[:, j]))
-            rec.send_columns(f"/{mode}/plots/qp_time_us", indexes=idx,
-                             columns=rr.Scalars.columns(scalars=tr.qp_time_us))
-            rec.send_columns(f"/{mode}/plots/gripper_tilt_deg", indexes=idx,
-                             columns=rr.Scalars.columns(scalars=tr.gripper_tilt_deg))
-        rec.flush()
-        rec.disconnect()
-    return results
-
-
-def _rot_z(quat_xyzw: np.ndarray) -> np.ndarray:
-    """The local z axis of a rotation given as an xyzw quaternion."""
-    x, y, z, w = quat_xyzw
-    return np.array([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)])
+    missing = [m for m in MODE_NAMES if m not in modes]
+    if missing:
+        raise RobotModelError(f"demo_runs needs the modes {list(MODE_NAMES)}; missing {missing}")
+    return {
+        name: simulate_pick_place(modes[name], FILL_LEVELS["full"], DEFAULT_CUP_POS, DEFAULT_PLACE_POS,
+                                  task_params=task_params, record_every=record_every)
+        for name in MODE_NAMES
+    }
