@@ -1,7 +1,10 @@
-"""Tests of carefulness.record: one Rerun .rrd per trial, read back with the rerun CLI and SDK."""
+"""Tests of carefulness.record: one Rerun .rrd per trial, and the robot-only recording, read back with the
+rerun CLI and SDK."""
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,6 +17,7 @@ from carefulness.record import (
     application_id_for,
     compare_rrd,
     read_rrd,
+    record_robot_runs,
     record_trial,
     recording_id_for,
     verify_rrd,
@@ -72,6 +76,7 @@ def make_robot(n_t: int = 40) -> RobotTrack:
         gripper_tilt_deg=np.linspace(0.0, 12.0, n_t),
         liquid=rng.normal(size=(n_t, 20, 3)),
         time_offset_s=2.0,
+        liquid_radius=0.005,
     )
 
 
@@ -187,6 +192,8 @@ def test_robot_track(robot_rrd: Path) -> None:
     np.testing.assert_allclose(np.array(tau.column("Scalars:scalars").to_pylist()), robot.joint_torque)
     (liq,) = chunks_of(robot_rrd, "/robot/liquid", "Points3D:positions")
     assert [len(v) for v in liq.column("Points3D:positions").to_pylist()] == [20] * 40
+    (radii,) = chunks_of(robot_rrd, "/robot/liquid", "Points3D:radii")
+    assert radii.column("Points3D:radii").to_pylist() == [[pytest.approx(0.005)]]  # the track's own radius
 
 
 def test_bad_inputs(tmp_path: Path) -> None:
@@ -198,5 +205,73 @@ def test_bad_inputs(tmp_path: Path) -> None:
         RobotTrack(**{**{k: getattr(r, k) for k in ("t", "body_names", "body_pos", "body_quat", "shapes",
                                                      "cup_pos", "cup_quat", "gripper_tilt_deg")},
                       "joint_torque": np.zeros((3, 7))})
+    with pytest.raises(ValueError, match="liquid_radius"):
+        r = make_robot()
+        RobotTrack(**{**{k: getattr(r, k) for k in ("t", "body_names", "body_pos", "body_quat", "shapes",
+                                                     "cup_pos", "cup_quat", "gripper_tilt_deg", "joint_torque",
+                                                     "liquid")}})
     assert not list(tmp_path.iterdir())
     assert application_id_for("p 1/cup.v2/full/01") == "carefulness:p 1:cup_v2:full:01"
+
+
+# ------------------------------------------------------------------ robot runs alone
+
+
+def test_robot_runs_side_by_side(tmp_path: Path) -> None:
+    runs = {"careful": make_robot(), "not_careful": make_robot(30)}
+    path = tmp_path / "demo" / "robot.rrd"
+    record_robot_runs(path, runs, application_id="carefulness:robot_demo")
+    entities = set(verify_rrd(path))
+    for name in runs:
+        assert {f"/{name}/robot/bodies/link_1", f"/{name}/robot/cup", f"/{name}/robot/liquid",
+                f"/{name}/plots/torque", f"/{name}/plots/tilt"} <= entities
+    assert not any(e.startswith(("/plots", "/robot", "/info")) for e in entities)
+    (tr,) = chunks_of(path, "/not_careful/robot/bodies/gripper", "Transform3D:translation")
+    np.testing.assert_allclose(np.array([v[0] for v in tr.column("Transform3D:translation").to_pylist()]),
+                               runs["not_careful"].body_pos[:, 2], rtol=1e-6)
+    np.testing.assert_allclose(tr.column("time").cast("int64").to_numpy() * 1e-9, runs["not_careful"].t + 2.0,
+                               atol=1e-9)
+    from rerun.chunk import RrdReader
+
+    (store,) = RrdReader(str(path)).recordings()
+    assert store.application_id == "carefulness:robot_demo"
+    assert store.recording_id == recording_id_for("carefulness:robot_demo")
+    again = tmp_path / "again.rrd"
+    record_robot_runs(again, runs, application_id="carefulness:robot_demo")
+    assert compare_rrd(path, again)
+    with pytest.raises(ValueError, match="no runs"):
+        record_robot_runs(tmp_path / "x.rrd", {}, application_id="carefulness:robot_demo")
+    with pytest.raises(ValueError, match="application id"):
+        record_robot_runs(tmp_path / "x.rrd", runs, application_id="carefulness/robot demo")
+    with pytest.raises(ValueError, match="run names"):
+        record_robot_runs(tmp_path / "x.rrd", {"a/b": make_robot()}, application_id="carefulness:robot_demo")
+    assert not (tmp_path / "x.rrd").exists()
+
+
+def test_the_robot_demo_recording_from_simulated_runs(tmp_path: Path) -> None:
+    # What `carefulness robot demo --rrd FILE` does: demo_runs, RobotTrack.from_track, record_robot_runs.
+    from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
+    from carefulness.robot.pick_place import demo_runs
+    from carefulness.robot.trajectory import TaskParams
+
+    results = demo_runs({"careful": CAREFUL, "not_careful": NOT_CAREFUL}, TaskParams(), record_every=100)
+    assert results["careful"].placed and results["not_careful"].placed
+    tracks = {name: RobotTrack.from_track(r.track) for name, r in results.items()}
+    offset = RobotTrack.from_track(results["careful"].track, time_offset_s=1.5)
+    np.testing.assert_array_equal(offset.t, tracks["careful"].t)
+    assert offset.time_offset_s == 1.5 and tracks["careful"].time_offset_s == 0.0
+    tr = results["careful"].track
+    assert tracks["careful"].cup_size == tr.cup_size and tracks["careful"].liquid_radius == tr.liquid_radius
+    np.testing.assert_array_equal(tracks["careful"].liquid, tr.liquid)
+    path = tmp_path / "demo.rrd"
+    record_robot_runs(path, tracks, application_id="carefulness:robot_demo")
+    assert path.stat().st_size > 10_000
+    entities = set(verify_rrd(path))
+    assert {"/careful/robot/liquid", "/not_careful/robot/cup", "/careful/plots/torque"} <= entities
+    assert sum(e.startswith("/careful/robot/bodies/") for e in entities) == len(tr.body_names)
+
+
+def test_record_never_imports_the_robot():
+    code = ("import sys, carefulness.record; "
+            "assert not [m for m in sys.modules if m.startswith('carefulness.robot')], sorted(sys.modules)")
+    subprocess.run([sys.executable, "-c", code], check=True)

@@ -1,10 +1,14 @@
-"""Rerun recordings of one trial: tracked point, classifier beliefs, decisions, robot.
+"""Rerun recordings: one trial (tracked point, classifier beliefs, decisions, robot), or robot runs alone.
 
-One ``.rrd`` file per trial, written to disk (no viewer is spawned) through a
-temporary name and an atomic rename (:func:`carefulness.atomic.atomic_path`).
-This module knows nothing of the classifier's or the robot's internals: its
-inputs are plain data (a polars frame of per-step values, a dict of decisions,
-numpy arrays of a simulated robot run).
+:func:`record_trial` writes one ``.rrd`` file per trial; :func:`record_robot_runs`
+writes the robot-only demo recording (several runs side by side). Both log the
+robot with the same function, so a robot looks the same in both. Files are
+written to disk (no viewer is spawned) through a temporary name and an atomic
+rename (:func:`carefulness.atomic.atomic_path`). This module knows nothing of
+the classifier's or the robot's internals and imports neither: its inputs are
+plain data (a polars frame of per-step values, a dict of decisions, a
+:class:`RobotTrack` of numpy arrays, built from a simulated run with
+:meth:`RobotTrack.from_track`).
 
 Identity
     * recording id: ``uuid5(RECORDING_NAMESPACE, trial_key)``, the same for every
@@ -51,6 +55,13 @@ Robot part (when a :class:`RobotTrack` is given; one entity per body)::
     /plots/robot/torque            Scalars, 7 series: joint torques [N m]
     /plots/robot/tilt              Scalars: gripper tilt from upright [deg]
 
+Robot runs alone (:func:`record_robot_runs`, one subtree per run ``<run>``, e.g.
+``careful`` and ``not_careful``; each on the ``time`` timeline from its own start
+plus its ``time_offset_s``)::
+
+    /<run>/robot/...               as /robot/... above
+    /<run>/plots/torque, /<run>/plots/tilt   as /plots/robot/... above
+
 Determinism: the recording id, application id, entity paths, timelines and
 every logged value depend only on the inputs, so two writes of the same trial
 compare equal with ``rerun rrd compare`` (see :func:`compare_rrd`). The bytes
@@ -72,7 +83,7 @@ import uuid
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 import polars as pl
@@ -80,14 +91,17 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from carefulness.atomic import atomic_path
+from carefulness.trial import CONDITION_LABELS
 
 __all__ = [
     "RECORDING_NAMESPACE",
     "RobotTrack",
     "Shape",
+    "SimTrack",
     "application_id_for",
     "compare_rrd",
     "read_rrd",
+    "record_robot_runs",
     "record_trial",
     "recording_id_for",
     "rerun_cli",
@@ -121,6 +135,8 @@ _REQUIRED_COLUMNS = (
     "f_not_careful", "f_careful", "b_not_careful", "b_careful",
 )
 _APP_ID_BAD = re.compile(r"[^A-Za-z0-9_\- \[\]]")
+#: A valid Rerun application id (an entry name).
+_APP_ID_OK = re.compile(r"[A-Za-z0-9_\-: \[\]]+")
 
 #: One static shape of a robot body: ``(kind, size, offset)`` or
 #: ``(kind, size, offset, quat_xyzw)``, in the body frame, MuJoCo conventions:
@@ -155,7 +171,11 @@ class RobotTrack:
             timeline [s] (the caller sets it to the motion's end, or passes
             ``t`` already offset and leaves 0).
         cup_size: cup cylinder ``(radius, height)`` [m], centred on the cup frame.
+        liquid_radius: radius [m] of the liquid particles; required with ``liquid``.
         body_color: RGB of the robot's shapes.
+
+    Build it from a simulated run with :meth:`from_track` (the field names of
+    ``carefulness.robot.pick_place.PickPlaceTrack``).
     """
 
     t: np.ndarray
@@ -170,7 +190,21 @@ class RobotTrack:
     liquid: np.ndarray | None = None
     time_offset_s: float = 0.0
     cup_size: tuple[float, float] = (0.04, 0.10)
+    liquid_radius: float | None = None
     body_color: tuple[int, int, int] = (200, 200, 210)
+
+    @classmethod
+    def from_track(cls, track: SimTrack, *, time_offset_s: float = 0.0) -> RobotTrack:
+        """The recording's view of a simulated run (e.g. ``PickPlaceResult.track``), placed at ``time_offset_s`` [s].
+
+        Copies the fields of the same names (see :class:`SimTrack`); nothing of the simulator is imported.
+        """
+        return cls(
+            t=track.t, body_names=track.body_names, body_pos=track.body_pos, body_quat=track.body_quat,
+            shapes=track.shapes, cup_pos=track.cup_pos, cup_quat=track.cup_quat, joint_torque=track.joint_torque,
+            gripper_tilt_deg=track.gripper_tilt_deg, liquid=track.liquid, time_offset_s=time_offset_s,
+            cup_size=tuple(track.cup_size), liquid_radius=track.liquid_radius,
+        )
 
     def __post_init__(self) -> None:
         self.t = np.ascontiguousarray(self.t, dtype=np.float64)
@@ -191,11 +225,30 @@ class RobotTrack:
             self.liquid = np.ascontiguousarray(self.liquid, dtype=np.float64)
             if self.liquid.ndim != 3 or self.liquid.shape[0] != n_t or self.liquid.shape[2] != 3:
                 raise ValueError(f"RobotTrack: liquid has shape {self.liquid.shape}, expected ({n_t}, n, 3)")
+            if self.liquid_radius is None or not self.liquid_radius > 0:
+                raise ValueError(f"RobotTrack: liquid needs a positive liquid_radius [m], got {self.liquid_radius!r}")
         if len(self.shapes) > nb:
             raise ValueError(f"RobotTrack: {len(self.shapes)} shape lists for {nb} bodies")
         for body_shapes in self.shapes:
             for shape in body_shapes:
                 _check_shape(shape)
+
+
+class SimTrack(Protocol):
+    """What :meth:`RobotTrack.from_track` reads from a simulated run (``PickPlaceTrack`` has these fields)."""
+
+    t: np.ndarray
+    body_names: Sequence[str]
+    body_pos: np.ndarray
+    body_quat: np.ndarray
+    shapes: Sequence[Sequence[Shape]]
+    cup_pos: np.ndarray
+    cup_quat: np.ndarray
+    joint_torque: np.ndarray
+    gripper_tilt_deg: np.ndarray
+    liquid: np.ndarray | None
+    cup_size: tuple[float, float]
+    liquid_radius: float
 
 
 def _check_shape(shape: Shape) -> None:
@@ -272,8 +325,6 @@ def _info_markdown(
 ) -> str:
     parts = trial_key.strip("/").split("/")
     condition = parts[2] if len(parts) >= 3 else ""
-    from carefulness.trial import CONDITION_LABELS
-
     truth = CONDITION_LABELS.get(condition, "none")
     lines = [f"# {title or trial_key}", ""]
     if synthetic:
@@ -372,13 +423,17 @@ def _number_blueprint(root: Any, namespace: uuid.UUID) -> None:
             stack.extend(node.contents)
 
 
-def _log_robot(rec: rr.RecordingStream, robot: RobotTrack) -> None:
-    """Robot bodies, cup, liquid and torque / tilt series on the ``time`` timeline."""
+def _log_robot(rec: rr.RecordingStream, robot: RobotTrack, *, root: str = "/robot",
+               plots: str = "/plots/robot") -> None:
+    """Robot bodies, cup and liquid under ``root``, torque / tilt series under ``plots``, on the ``time`` timeline.
+
+    The one function that logs a robot: :func:`record_trial` and :func:`record_robot_runs` both use it.
+    """
     index = [rr.TimeColumn("time", duration=robot.t + float(robot.time_offset_s))]
     shapes = list(robot.shapes) + [[]] * (len(robot.body_names) - len(robot.shapes))
     color = [robot.body_color]
     for b, name in enumerate(robot.body_names):
-        entity = f"/robot/bodies/{rr.escape_entity_path_part(name)}"
+        entity = f"{root}/bodies/{rr.escape_entity_path_part(name)}"
         rec.send_columns(
             entity, indexes=index,
             columns=rr.Transform3D.columns(translation=robot.body_pos[:, b], quaternion=robot.body_quat[:, b]),
@@ -409,28 +464,29 @@ def _log_robot(rec: rr.RecordingStream, robot: RobotTrack) -> None:
                 )
             rec.log(entity, arch, static=True)
     rec.send_columns(
-        "/robot/cup", indexes=index,
+        f"{root}/cup", indexes=index,
         columns=rr.Transform3D.columns(translation=robot.cup_pos, quaternion=robot.cup_quat),
     )
     radius, height = robot.cup_size
-    rec.log("/robot/cup", rr.Cylinders3D(lengths=[height], radii=[radius], centers=[(0.0, 0.0, 0.0)],
+    rec.log(f"{root}/cup", rr.Cylinders3D(lengths=[height], radii=[radius], centers=[(0.0, 0.0, 0.0)],
                                          colors=[(220, 40, 40)], fill_mode="solid"), static=True)
     if robot.liquid is not None:
         n_t, n_p, _ = robot.liquid.shape
-        rec.log("/robot/liquid", rr.Points3D.from_fields(radii=[0.004], colors=[(60, 140, 230)]), static=True)
+        rec.log(f"{root}/liquid", rr.Points3D.from_fields(radii=[float(robot.liquid_radius)],
+                                                          colors=[(60, 140, 230)]), static=True)
         rec.send_columns(
-            "/robot/liquid", indexes=index,
+            f"{root}/liquid", indexes=index,
             columns=rr.Points3D.columns(positions=robot.liquid.reshape(-1, 3)).partition([n_p] * n_t),
         )
     tab10 = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
              (140, 86, 75), (227, 119, 194)]
-    rec.log("/plots/robot/torque", rr.SeriesLines(colors=tab10, names=[f"tau_{j + 1}" for j in range(7)]),
+    rec.log(f"{plots}/torque", rr.SeriesLines(colors=tab10, names=[f"tau_{j + 1}" for j in range(7)]),
             static=True)
     rec.send_columns(
-        "/plots/robot/torque", indexes=index,
+        f"{plots}/torque", indexes=index,
         columns=rr.Scalars.columns(scalars=robot.joint_torque.reshape(-1)).partition([7] * robot.t.shape[0]),
     )
-    _send_scalar(rec, "/plots/robot/tilt", index, robot.gripper_tilt_deg, "gripper tilt [deg]", (80, 80, 80))
+    _send_scalar(rec, f"{plots}/tilt", index, robot.gripper_tilt_deg, "gripper tilt [deg]", (80, 80, 80))
 
 
 def _rotate(quat_xyzw: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -581,6 +637,57 @@ def record_trial(
         if robot is not None:
             _log_robot(rec, robot)
 
+        rec.flush()
+        rec.disconnect()
+
+
+def _robot_runs_blueprint(application_id: str, names: Sequence[str]) -> rrb.Blueprint:
+    columns = [
+        rrb.Vertical(
+            rrb.Spatial3DView(origin=f"/{name}/robot", name=f"{name} (sim world frame)"),
+            rrb.TimeSeriesView(origin=f"/{name}/plots/torque", name=f"{name}: joint torques [N m]"),
+            rrb.TimeSeriesView(origin=f"/{name}/plots/tilt", name=f"{name}: gripper tilt [deg]"),
+            row_shares=[3, 1, 1],
+        )
+        for name in names
+    ]
+    root = rrb.Horizontal(*columns)
+    _number_blueprint(root, uuid.uuid5(RECORDING_NAMESPACE, f"blueprint/{application_id}"))
+    return rrb.Blueprint(root, rrb.TimePanel(timeline="time", expanded=True), collapse_panels=True)
+
+
+def record_robot_runs(path: str | Path, runs: Mapping[str, RobotTrack], *, application_id: str) -> None:
+    """Write simulated robot runs, side by side, as one Rerun recording at ``path`` (``.rrd``), atomically.
+
+    Args:
+        path: the output file; its folder is created; written through a
+            temporary name and renamed.
+        runs: run name (an entity path part, e.g. ``careful``) -> its track;
+            each run is logged under ``/<name>/`` (see the module docstring)
+            by the same function as the robot of :func:`record_trial`.
+        application_id: the Rerun application id, e.g.
+            ``carefulness:robot_demo`` (letters, digits, ``_-: []``); the
+            recording id is ``uuid5(RECORDING_NAMESPACE, application_id)``.
+
+    Raises:
+        ValueError: no runs, a bad run name or application id.
+    """
+    if not runs:
+        raise ValueError("record_robot_runs: no runs to record")
+    if _APP_ID_OK.fullmatch(application_id) is None:
+        raise ValueError(f"record_robot_runs: application id {application_id!r} must be letters, digits, '_-: []'")
+    names = [str(n) for n in runs]
+    bad = [n for n in names if not n or rr.escape_entity_path_part(n) != n]
+    if bad:
+        raise ValueError(f"record_robot_runs: run names {bad} are not plain entity names (letters, digits, _ -)")
+    with atomic_path(path) as tmp:
+        rec = rr.RecordingStream(application_id, recording_id=recording_id_for(application_id),
+                                 send_properties=False)
+        rec.set_log_time_enabled(False)
+        rec.save(tmp, default_blueprint=_robot_runs_blueprint(application_id, names))
+        rec.send_recording_name(f"robot: {', '.join(names)}")
+        for name, track in runs.items():
+            _log_robot(rec, track, root=f"/{name}/robot", plots=f"/{name}/plots")
         rec.flush()
         rec.disconnect()
 
