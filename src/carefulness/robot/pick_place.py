@@ -157,6 +157,7 @@ class PickPlaceResult:
 
 
 def _quat_xyzw(wxyz: np.ndarray) -> np.ndarray:
+    """MuJoCo's wxyz quaternions (..., 4) as xyzw (Rerun's order)."""
     return np.concatenate([wxyz[..., 1:], wxyz[..., :1]], axis=-1)
 
 

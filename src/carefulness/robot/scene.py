@@ -48,9 +48,11 @@ __all__ = [
     "tilt_deg",
 ]
 
+#: Name prefix of everything of the gripper in the scene.
 GRIPPER_PREFIX = "gripper/"
 #: Site between the gripper pads (the tool centre point), in the gripper's base frame.
 TCP_SITE = GRIPPER_PREFIX + "pinch"
+#: The gripper's one actuator; its command is in [GRIPPER_OPEN, GRIPPER_CLOSED] (dimensionless, 0 to 255).
 GRIPPER_ACTUATOR = GRIPPER_PREFIX + "fingers_actuator"
 GRIPPER_OPEN = 0.0
 GRIPPER_CLOSED = 255.0
