@@ -41,6 +41,10 @@ __all__ = ["ControlOutput", "QPController", "TaskTarget"]
 
 _SOLVED = proxqp.QPSolverOutput.PROXQP_SOLVED
 _SOLVED_NAME = _SOLVED.name
+# Looked up once (the control step runs at 1 kHz; module attribute lookups add up).
+_perf = time.perf_counter
+_isfinite = math.isfinite
+_multiply, _maximum, _minimum = np.multiply, np.maximum, np.minimum
 #: Number of arm joints (and of each of the QP's variable blocks qdd, tau).
 _N = 7
 
@@ -147,10 +151,14 @@ class QPController:
         self._accel_bounds = AccelerationBounds(
             self.q_min, self.q_max, self.qd_max, horizon=horizon, vel_horizon=vel_horizon
         ).update
-        self._obj = Objective()
-        self._ee_update = self._obj.ee.update
+        self._obj = obj = Objective()
+        # The objective's arrays and the task's update, looked up once for the loop.
+        self._ee_update, self._ee_vel = obj.ee.update, obj.ee.velocity_out
+        self._y, self._yq, self._yqd, self._yw = obj.y, obj.q, obj.qd, obj.w
+        self._F, self._Ft, self._Lt = obj.F, obj.Ft, obj.Lt
+        self._tau_lo, self._tau_hi = self._torque_box.lower, self._torque_box.upper
         self._ones_x = np.ones(2 * n)
-        self._ones_y = np.ones(self._obj.y.size)
+        self._ones_y = np.ones(obj.y.size)
         self.set_posture(np.zeros(n) if q_posture is None else q_posture)
         self.params = params
 
@@ -219,31 +227,31 @@ class QPController:
     def step(self, q: np.ndarray, qd: np.ndarray, target: TaskTarget) -> ControlOutput:
         """Solve one control step at state ``(q, qd)`` [rad, rad/s] for ``target``; never raises on bad numbers."""
         self.n_steps += 1
-        t0 = time.perf_counter()
-        obj = self._obj
-        yq, yqd = obj.q, obj.qd
+        t0 = _perf()
+        yq, yqd = self._yq, self._yqd
         yq[:] = q  # the objective's state vector y holds (q, qd): every linear map below reads it
         yqd[:] = qd
         dyn = self.dyn
         # Pinocchio is NaN-safe (no exception, NaN out), so one finiteness test of y below covers (q, qd)
         # and the target. M goes straight into the equality matrix, J qd into the task's inputs.
-        dyn.compute(yq, yqd, M_out=self._A_M, vel_out=obj.ee.velocity_out)
-        t1 = time.perf_counter()
+        dyn.compute(yq, yqd, M_out=self._A_M, vel_out=self._ee_vel)
+        t1 = _perf()
         t_terms = (t1 - t0) * 1e6
         self._ee_update(dyn, target)
-        if not math.isfinite(obj.y.dot(self._ones_y)):  # y = [sqrt(2 W) r, q, qd, 1]
+        y = self._y
+        if not _isfinite(y.dot(self._ones_y)):  # y = [sqrt(2 W) r, q, qd, 1]
             q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
-            return self._fallback(q, qd, "invalid_input", 0.0, 0, t_terms if math.isfinite(q.sum() + qd.sum())
+            return self._fallback(q, qd, "invalid_input", 0.0, 0, t_terms if _isfinite(q.sum() + qd.sum())
                                   else 0.0)
         # Objective: H_qdd = F^T F, g_qdd = L^T y (see carefulness.robot.qp.tasks.Objective).
-        obj.Ft.dot(obj.F, out=self._H_qdd_buf)
+        self._Ft.dot(self._F, out=self._H_qdd_buf)
         self._H_qdd[...] = self._H_qdd_buf
-        obj.Lt.dot(obj.y, out=self._g_qdd)
+        self._Lt.dot(y, out=self._g_qdd)
         # Equality: M qdd - tau = -(h + D qd).
         b = self._b
-        np.multiply(self._neg_damping, yqd, out=b)
+        _multiply(self._neg_damping, yqd, out=b)
         b -= dyn.h
-        self._accel_bounds(obj.w, self._lb_qdd, self._ub_qdd)
+        self._accel_bounds(self._yw, self._lb_qdd, self._ub_qdd)
         try:
             if self._qp is None:
                 qp = self._new_qp()
@@ -257,13 +265,13 @@ class QPController:
                           update_preconditioner=False)
             qp.solve()
         except (RuntimeError, ValueError) as exc:  # proxsuite rejects malformed data
-            return self._fallback(yq.copy(), yqd.copy(), f"error: {exc}", (time.perf_counter() - t1) * 1e6, 0,
-                                  t_terms)
-        t_solve = (time.perf_counter() - t1) * 1e6
+            return self._fallback(yq.copy(), yqd.copy(), f"error: {exc}", (_perf() - t1) * 1e6, 0, t_terms)
+        t_solve = (_perf() - t1) * 1e6
         info = self._info
         status = info.status
         x = self._x
-        if status != _SOLVED or not math.isfinite(x.dot(self._ones_x)):
+        if status != _SOLVED or not _isfinite(x.dot(self._ones_x)):
             return self._fallback(yq.copy(), yqd.copy(), status.name, t_solve, int(info.iter), t_terms)
-        return ControlOutput(self._torque_box.clip(x[_N:]), x[:_N].copy(), _SOLVED_NAME, False, t_solve,
-                             int(info.iter), t_terms)
+        tau = _maximum(x[_N:], self._tau_lo)  # the torque box (TorqueBox.clip, inline)
+        _minimum(tau, self._tau_hi, out=tau)
+        return ControlOutput(tau, x[:_N].copy(), _SOLVED_NAME, False, t_solve, int(info.iter), t_terms)

@@ -48,6 +48,9 @@ __all__ = [
     "torque_hessian",
 ]
 
+# Looked up once (the end-effector task is updated at 1 kHz).
+_subtract, _multiply, _dot, _log3 = np.subtract, np.multiply, np.dot, pin.log3
+
 #: The shared read-only zero vector: a target field that *is* this object is known to be zero, so the
 #: end-effector task need not copy it into a slot that is zero already.
 ZERO3 = np.zeros(3)
@@ -176,12 +179,12 @@ class EndEffectorTask:
         or the target requires it.
         """
         hold = target.rot is not None and (self._hold_always or target.orientation_required)
-        np.subtract(target.pos, dyn.pos, out=self._u_epos)
+        _subtract(target.pos, dyn.pos, out=self._u_epos)
         nz = self._nz
         _copy_reference(self._u_vel, target.vel, nz, 0)
         _copy_reference(self._u_acc, target.acc, nz, 1)
         if hold:
-            self._u_erot[:] = pin.log3(np.dot(target.rot, dyn.rot.T, out=self._RRt))
+            self._u_erot[:] = _log3(_dot(target.rot, dyn.rot.T, out=self._RRt))
             _copy_reference(self._u_angvel, target.ang_vel, nz, 2)
             _copy_reference(self._u_angacc, target.ang_acc, nz, 3)
         else:  # orientation free: only damp the angular velocity (gain kd_rot_free, in R)
@@ -190,7 +193,7 @@ class EndEffectorTask:
         self._u_jdqd[:] = dyn.Jdqd
         R, sw2 = self._maps[hold]
         R.dot(self._u, out=self._r)
-        np.multiply(dyn.J, sw2, out=self._F)
+        _multiply(dyn.J, sw2, out=self._F)
 
 
 def _copy_reference(buf: np.ndarray, v: np.ndarray, nonzero: list[bool], i: int) -> None:
