@@ -4,7 +4,7 @@
 writes the robot-only demo recording (several runs side by side). Both log the
 robot with the same function, so a robot looks the same in both. Files are
 written to disk (no viewer is spawned) through a temporary name and an atomic
-rename (:func:`carefulness.atomic.atomic_path`). This module knows nothing of
+rename (:func:`carefulness.io.atomic.atomic_path`). This module knows nothing of
 the classifier's or the robot's internals and imports neither: its inputs are
 plain data (a polars frame of per-step values, a dict of decisions, a
 :class:`RobotTrack` of numpy arrays, built from a simulated run with
@@ -90,7 +90,7 @@ import polars as pl
 import rerun as rr
 import rerun.blueprint as rrb
 
-from carefulness.atomic import atomic_path
+from carefulness.io.atomic import atomic_path
 from carefulness.trial import CONDITION_LABELS
 
 __all__ = [

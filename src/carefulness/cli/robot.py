@@ -22,19 +22,15 @@ def demo(
     """One careful and one not-careful pick and place of a full cup, recorded for the Rerun viewer."""
     from carefulness.config import get
     from carefulness.progress import progress
-    from carefulness.record import record_robot_runs, robot_track
+    from carefulness.record import RobotTrack, record_robot_runs
     from carefulness.robot.modes import modes_from_config
-    from carefulness.robot.pick_place import FILL_LEVELS, simulate_pick_place
+    from carefulness.robot.pick_place import demo_runs
     from carefulness.robot.trajectory import TaskParams
 
     robot_cfg = get(load_config(config, None), "robot")
-    modes = modes_from_config(robot_cfg)
-    task = TaskParams.from_config(robot_cfg)
-    runs = {}
-    with progress("robot demo", 2) as bar:
-        for name in ("careful", "not_careful"):
-            res = simulate_pick_place(modes[name], FILL_LEVELS["full"], task_params=task, record_every=20)
-            runs[name] = robot_track(res.track)
-            bar.advance(f"{name}: spilled {res.spilled_fraction:.2f}")
-    record_robot_runs(rrd, runs, application_id="carefulness:robot_demo")
+    with progress("robot demo", 1) as bar:
+        results = demo_runs(modes_from_config(robot_cfg), TaskParams.from_config(robot_cfg), record_every=20)
+        bar.advance(", ".join(f"{name}: spilled {r.spilled_fraction:.2f}" for name, r in results.items()))
+    record_robot_runs(rrd, {name: RobotTrack.from_track(r.track) for name, r in results.items()},
+                      application_id="carefulness:robot_demo")
     echo(f"{rrd}")

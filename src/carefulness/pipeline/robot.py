@@ -20,7 +20,7 @@ from carefulness.config import get
 from carefulness.errors import StageError
 from carefulness.io.tables import read_parquet, write_parquet
 from carefulness.progress import progress
-from carefulness.record import record_trial, robot_track
+from carefulness.record import RobotTrack, record_trial
 from carefulness.robot.modes import modes_from_config
 from carefulness.robot.pick_place import FILL_LEVELS, simulate_pick_place
 from carefulness.robot.scene import SHELF_TOP_Z, TABLE_TOP_Z
@@ -101,7 +101,7 @@ def robot_participant(
                 steps=steps,
                 decisions=decisions,
                 synthetic=bool(steps["synthetic"][0]),
-                robot=robot_track(res.track, time_offset_s=t_end) if res.track is not None else None,
+                robot=RobotTrack.from_track(res.track, time_offset_s=t_end) if res.track is not None else None,
             )
             summary = res.summary()
             bar.advance(f"{p}/{o}/{c}/{t}: {mode}, spilled {res.spilled_fraction:.2f}, "
