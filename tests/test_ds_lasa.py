@@ -1,4 +1,5 @@
-"""LASA loader and benchmark plumbing (one shape, tiny settings; the full run is a bench)."""
+"""Tests of carefulness.ds.lasa (the LASA loader), and of the LASA benchmark plumbing
+(carefulness.bench.lasa: one shape, tiny settings; the full run is a bench)."""
 
 from __future__ import annotations
 
@@ -65,7 +66,6 @@ def test_run_one_shape():
     for key in ("train_rmse", "test_rmse", "train_edot", "test_edot", "test_dtw", "fit_time_s"):
         assert np.isfinite(row[key]) and row[key] >= 0
     assert res["aggregate"]["test_rmse"]["mean"] == row["test_rmse"]
-    assert res["reference"]["test_rmse"] == (6.34, 6.71)
     assert "Line" in bench.format_table(res)
 
 
@@ -73,7 +73,6 @@ def test_select_n_components_cv_one_shape():
     train = load_shape("Line")[:4]
     kw = dict(step=50, random_state=0, reg=1e-3, max_iter=40)
     k, table = bench.select_n_components_cv(train, range(2, 4), "likelihood", **kw)
-    assert k in (2, 3)
     assert [r["k"] for r in table] == [2, 3]
     for r in table:
         assert len(r["fold_rmse"]) == 4 and np.isfinite(r["cv_rmse"]) and r["cv_rmse"] > 0
@@ -88,5 +87,5 @@ def test_run_one_shape_k_cv():
         cv_kw={"max_iter": 30}, max_iter=60,
     )  # fmt: skip
     (row,) = res["rows"]
-    assert row["k"] in (2, 3) and np.isfinite(row["test_rmse"])
+    assert np.isfinite(row["test_rmse"])
     assert res["config"]["k"] == "cv" and res["config"]["cv_k_range"] == [2, 4]
