@@ -1,4 +1,4 @@
-"""GMR: vectorised evaluation against a brute-force per-point reference."""
+"""Tests of carefulness.ds.gmr: generic GMR against a brute-force reference, and the fast 1-D evaluator GMR1D."""
 
 from __future__ import annotations
 
@@ -8,8 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.stats import multivariate_normal
 
-from _ds_data import spiral
+from _ds_data import MODELS, reaching_1d, spiral
 from carefulness.ds import SEDS, gmr, gmr_conditional_logpdf, gmr_terms
+from carefulness.ds.gmr import GMR1D, GMRParams
 from carefulness.ds.gmm import mixture_logpdf
 
 
@@ -97,33 +98,71 @@ def test_seds_densities_match_generic_mixture(fitted2d):
     np.testing.assert_allclose(m.joint_logpdf(X, V), px + m.conditional_logpdf(X, V), rtol=1e-9, atol=1e-9)
 
 
-def test_shapes_1d():
-    from _ds_data import reaching_1d
-
-    X, V = reaching_1d()
-    m2 = SEDS(2, max_iter=50, random_state=0).fit(X, V)
-    m1 = SEDS(2, max_iter=50, random_state=0).fit(X, V[:, 0])
-    assert m2.predict(X).shape == (len(X), 1)
-    assert m1.predict(X).shape == (len(X),)  # mirrors y, as scikit-learn regressors do
-    assert m1.velocity(X).shape == (len(X), 1)
-    np.testing.assert_array_equal(m1.velocity(X), m2.predict(X))
-    assert m1.conditional_logpdf(X, V[:, 0]).shape == (len(X),)
-    assert m1.joint_logpdf(X, V).shape == (len(X),)
-    with pytest.raises(ValueError):
-        m2.conditional_logpdf(X, np.hstack([V, V]))
+# --------------------------------------------------------------------------- the fast 1-D evaluator
 
 
-def test_gmr_params_1d():
-    from _ds_data import reaching_1d
+def _params_of(priors, means, covs) -> GMRParams:
+    return GMRParams(
+        priors, means[:, 0], means[:, 1], covs[:, 0, 0], covs[:, 1, 0] / covs[:, 0, 0],
+        covs[:, 1, 1] - covs[:, 1, 0] ** 2 / covs[:, 0, 0],
+    )
 
+
+@settings(max_examples=25, deadline=None)
+@given(seed=st.integers(0, 10_000), K=st.integers(1, 4))
+def test_gmr1d_matches_the_generic_gmr(seed, K):
+    rng = np.random.default_rng(seed)
+    priors, means, covs = _random_mixture(rng, K, 1, 1)
+    g = GMR1D(_params_of(priors, means, covs))
+    assert g.K == K and g.has_logpdf
+    x = rng.normal(size=9) * 2
+    y = rng.normal(size=9)
+    f = gmr(x[:, None], priors, means, covs)[:, 0]
+    lc = gmr_conditional_logpdf(x[:, None], y[:, None], priors, means, covs)
+    np.testing.assert_allclose(g.f_vec(x), f, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(g.logpdf_vec(x, y), lc, rtol=1e-9, atol=1e-9)
+    # The scalar path performs the vectorised path's operations (up to exp/log ulps).
+    np.testing.assert_allclose([g.f_scalar(float(v)) for v in x], g.f_vec(x), rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(
+        [g.logpdf_scalar(float(a), float(b)) for a, b in zip(x, y)], g.logpdf_vec(x, y), rtol=1e-13, atol=1e-13
+    )
+    assert isinstance(g.f_scalar(0.3), float)
+    # Any shape in, the same shape out.
+    assert g.f_vec(x.reshape(3, 3)).shape == (3, 3)
+    np.testing.assert_array_equal(g.f_vec(x.reshape(3, 3)).ravel(), g.f_vec(x))
+
+
+def test_gmr1d_far_points_stay_finite():
+    g = GMR1D(MODELS[0].gmr_params())
+    x = np.array([-1e3, 1e3, 50.0])
+    assert np.all(np.isfinite(g.f_vec(x))) and np.all(np.isfinite(g.logpdf_vec(x, -x)))
+    assert np.isfinite(g.f_scalar(-1e3)) and np.isfinite(g.logpdf_scalar(1e3, 0.0))
+
+
+def test_gmr1d_drops_empty_components_and_needs_cond_var_for_densities():
+    rng = np.random.default_rng(3)
+    priors, means, covs = _random_mixture(rng, 2, 1, 1)
+    p = _params_of(priors, means, covs)
+    with_empty = GMRParams(*(np.append(a, v) for a, v in zip(p, (0.0, 5.0, -1.0, 0.3, 2.0, 0.1))))
+    g, g0 = GMR1D(p), GMR1D(with_empty)
+    assert g0.K == 2
+    x = np.linspace(-3, 3, 13)
+    np.testing.assert_array_equal(g0.f_vec(x), g.f_vec(x))
+    np.testing.assert_array_equal(g0.probe_points(), g.probe_points())
+    f_only = GMR1D(tuple(p)[:5])
+    assert not f_only.has_logpdf
+    np.testing.assert_array_equal(f_only.f_vec(x), g.f_vec(x))
+    with pytest.raises(ValueError, match="cond_var"):
+        f_only.logpdf_vec(x, x)
+    with pytest.raises(ValueError, match="cond_var"):
+        f_only.logpdf_scalar(0.1, 0.2)
+
+
+def test_gmr1d_of_a_fitted_seds():
     X, V = reaching_1d()
     m = SEDS(3, max_iter=60, random_state=0).fit(X, V)
-    pri, mx, mv, vx, A, cv = m.gmr_params()
-    x = X[:, 0]
-    w = pri * np.exp(-0.5 * (x[:, None] - mx) ** 2 / vx) / np.sqrt(2 * np.pi * vx)
-    h = w / w.sum(1, keepdims=True)
-    np.testing.assert_allclose(np.sum(h * (mv + A * (x[:, None] - mx)), 1), m.predict(X)[:, 0], rtol=1e-7, atol=1e-10)
-    dens = np.sum(h * np.exp(-0.5 * (V[:, 0, None] - mv - A * (x[:, None] - mx)) ** 2 / cv) / np.sqrt(2 * np.pi * cv), 1)
-    np.testing.assert_allclose(np.log(dens), m.conditional_logpdf(X, V), rtol=1e-7, atol=1e-9)
-    with pytest.raises(ValueError):
-        SEDS(1, max_iter=5).fit(np.ones((5, 2)) * [1, 2], np.ones((5, 2))).gmr_params()
+    g = GMR1D(m.gmr_params())
+    pts = g.probe_points()
+    assert pts.shape == (3 * 3 + 1,)
+    np.testing.assert_allclose(g.f_vec(X[:, 0]), m.predict(X)[:, 0], rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(g.logpdf_vec(X[:, 0], V[:, 0]), m.conditional_logpdf(X, V), rtol=1e-9, atol=1e-9)
