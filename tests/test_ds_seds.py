@@ -1,22 +1,24 @@
-"""SEDS: gradients, stability constraints (property-based), determinism, estimator API, model files."""
+"""Tests of carefulness.ds.seds: gradients, stability constraints (property-based), determinism, estimator API."""
 
 from __future__ import annotations
 
-import json
 import pickle
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
 from scipy.optimize import approx_fprime
 from sklearn.base import clone
 from sklearn.exceptions import NotFittedError
+from sklearn.pipeline import make_pipeline
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from _ds_data import reaching_1d, spiral
-from carefulness.ds import SEDS, dumps_model, load_model, rollout, save_model, select_n_components_bic
+from carefulness.ds import SEDS, GMRParams, rollout, select_n_components_bic
+
+# The analytic gradient is checked on the private objective itself (no public face has it).
 from carefulness.ds.seds import _Layout, _objective
 
 # --------------------------------------------------------------------------- gradients
@@ -44,9 +46,15 @@ def _check_constraints(m: SEDS) -> None:
         A = m.A_[k]
         assert np.max(np.linalg.eigvalsh(A + A.T)) < 0
         np.testing.assert_allclose(m.means_[k, d:], A @ m.means_[k, :d], rtol=1e-12, atol=1e-12)
-        assert np.min(np.linalg.eigvalsh(m.covariances_[k])) > 0
+        # Sigma_k positive definite <=> Sigma_x,k and its Schur complement (the conditional
+        # covariance Q_k) are, given Sigma_k = [[Sx, Sx A^T], [A Sx, A Sx A^T + Q]]. (Checked
+        # this way, not by eigvalsh(Sigma_k): a near-empty component's Sx may grow to ~1e30 on
+        # random data, and eigvalsh of the joint matrix then rounds its smallest eigenvalue to 0.)
+        c, Sx, Q = m.covariances_[k], m.covariances_[k, :d, :d], m.conditional_covariances_[k]
+        assert np.min(np.linalg.eigvalsh(Sx)) > 0 and np.min(np.linalg.eigvalsh(Q)) > 0
+        assembled = np.block([[Sx, Sx @ A.T], [A @ Sx, A @ Sx @ A.T + Q]])
+        np.testing.assert_allclose(c, assembled, rtol=1e-9, atol=1e-12 * np.abs(assembled).max())
         # A is the GMR regression matrix of the joint covariance
-        c = m.covariances_[k]
         np.testing.assert_allclose(c[d:, :d] @ np.linalg.inv(c[:d, :d]), A, rtol=1e-6, atol=1e-8)
     np.testing.assert_allclose(m.priors_.sum(), 1.0)
     assert np.all(m.priors_ > 0)
@@ -64,6 +72,7 @@ _fit_settings = settings(max_examples=10, deadline=None, suppress_health_check=[
 
 
 @_fit_settings
+@example(seed=10000, d=1, K=2, objective="mse")  # a near-empty component's Sigma_x reaches ~1e30
 @given(
     seed=st.integers(0, 10_000),
     d=st.integers(1, 3),
@@ -87,7 +96,8 @@ def test_fitted_model_is_stable(seed, d, K, objective):
     x0 = rng.uniform(-1, 1, size=(6, d)) * scale
     T = min(np.log(1e3) / lam, 200.0 / np.max(np.abs(m.A_)))
     sol = solve_ivp(
-        lambda t, y: m._velocity(y.reshape(-1, d)).ravel(), (0, T), x0.ravel(), rtol=1e-7, atol=1e-10 * scale
+        lambda t, y, f=m.velocity_function(): f(y.reshape(-1, d)).ravel(), (0, T), x0.ravel(), rtol=1e-7,
+        atol=1e-10 * scale,
     )
     assert sol.success
     norms = np.linalg.norm(sol.y.T.reshape(len(sol.t), -1, d), axis=2)
@@ -101,9 +111,10 @@ def test_fit_is_deterministic_for_a_seed(seed, objective):
     X, V = _random_demos(seed, 2, n=60)
     kw = dict(n_components=2, objective=objective, max_iter=40, random_state=seed)
     a, b = SEDS(**kw).fit(X, V), SEDS(**kw).fit(X, V)
-    for attr in ("priors_", "means_", "covariances_", "A_"):
+    for attr in ("priors_", "means_", "covariances_", "A_", "conditional_covariances_"):
         np.testing.assert_array_equal(getattr(a, attr), getattr(b, attr))
-    assert dumps_model(a, provenance={}) == dumps_model(b, provenance={})
+    for attr in ("loglik_", "mse_", "bic_", "n_iter_", "converged_"):
+        assert getattr(a, attr) == getattr(b, attr)
 
 
 # --------------------------------------------------------------------------- fits on demonstrations
@@ -132,10 +143,26 @@ def test_mse_objective_beats_likelihood_on_mse():
 def test_select_n_components_bic():
     X, V = reaching_1d()
     k, table = select_n_components_bic(X, V, range(1, 4), max_iter=80, random_state=0)
-    assert k in (1, 2, 3) and [r["k"] for r in table] == [1, 2, 3]
+    assert [r["k"] for r in table] == [1, 2, 3]
     assert table[k - 1]["bic"] == min(r["bic"] for r in table)
+    assert all(np.isfinite(r["bic"]) and np.isfinite(r["loglik"]) for r in table)
     k2, table2 = select_n_components_bic(X, V, range(1, 4), criterion_model="gmm", random_state=0)
-    assert k2 in (1, 2, 3) and len(table2) == 3
+    assert [r["k"] for r in table2] == [1, 2, 3]
+    assert table2[k2 - 1]["bic"] == min(r["bic"] for r in table2)
+    with pytest.raises(ValueError, match="criterion_model"):
+        select_n_components_bic(X, V, range(1, 2), criterion_model="aic")
+    with pytest.raises(ValueError, match="no admissible K"):
+        select_n_components_bic(X[:3], V[:3], range(5, 7))
+
+
+def test_n_init_keeps_the_best_start():
+    X, V = spiral(2, seed=3)
+    one = SEDS(3, objective="mse", max_iter=80, random_state=0).fit(X, V)
+    three = SEDS(3, objective="mse", max_iter=80, n_init=3, random_state=0).fit(X, V)
+    _check_constraints(three)
+    assert three.mse_ <= one.mse_ * (1 + 1e-9)  # the first start is the n_init=1 fit
+    with pytest.raises(ValueError, match="n_init"):
+        SEDS(n_init=0).fit(X, V)
 
 
 # --------------------------------------------------------------------------- estimator API
@@ -160,11 +187,16 @@ def test_params_and_errors():
     assert pickle.loads(pickle.dumps(m)).predict(X).tolist() == m.predict(X).tolist()
 
 
-#: scikit-learn checks that cannot apply, with the reason. They generate generic
-#: regression data with X of p > 1 columns and a 1-D y; a dynamical system
-#: xdot = f(x) needs Xdot with exactly X's columns, so SEDS refuses such data.
+#: scikit-learn's generic checks that FAIL on SEDS, with the reason. They all
+#: generate generic regression data: X with p > 1 columns and a 1-D y (or a y
+#: with another number of columns). A dynamical system xdot = f(x) needs Xdot
+#: with exactly X's columns (a velocity per state dimension), so SEDS refuses
+#: such data with a ValueError, and each check fails at its first fit. They
+#: run as strict xfails: one that starts passing fails the suite (then remove
+#: it from here). What they would check is tested below on data SEDS accepts
+#: (test_sklearn_checks_that_apply_pass_on_ds_data and the tests after it).
 _Y_SHAPE = "generic data with X (n, p>1) and 1-D y; SEDS needs Xdot with X's shape (a velocity per state dimension)"
-SKIPPED_CHECKS = {
+EXPECTED_FAILING_SKLEARN_CHECKS = {
     name: _Y_SHAPE
     for name in [
         "check_fit_score_takes_y",
@@ -199,93 +231,166 @@ SKIPPED_CHECKS = {
 
 
 @parametrize_with_checks(
-    [SEDS(n_components=2, max_iter=30, random_state=0)], expected_failed_checks=lambda est: SKIPPED_CHECKS
+    [SEDS(n_components=2, max_iter=30, random_state=0)],
+    expected_failed_checks=lambda est: EXPECTED_FAILING_SKLEARN_CHECKS,
+    xfail_strict=True,
 )
 def test_sklearn_estimator_checks(estimator, check):
     check(estimator)
 
 
 def test_sklearn_checks_that_apply_pass_on_ds_data():
-    """The substance of the skipped checks, on data SEDS accepts (X and Xdot of the same shape)."""
+    """The substance of the failing checks, on data SEDS accepts (X and Xdot of the same shape)."""
     X, V = spiral(2, n=40, seed=5)
     m = SEDS(2, max_iter=30, random_state=0)
     assert m.fit(X, V) is m  # fit returns self
-    assert m.n_features_in_ == 2
+    assert m.n_features_in_ == 2 and m.n_iter_ >= 1
     p = m.predict(X)
     # sample order / subset invariance, idempotent fit, pickling
     perm = np.random.default_rng(0).permutation(len(X))
     np.testing.assert_allclose(m.predict(X[perm]), p[perm], rtol=1e-12)
     np.testing.assert_allclose(m.predict(X[:7]), p[:7], rtol=1e-12)
     np.testing.assert_array_equal(clone(m).fit(X, V).predict(X), p)
+    np.testing.assert_array_equal(m.fit(X, V).predict(X), p)
     np.testing.assert_array_equal(pickle.loads(pickle.dumps(m)).predict(X), p)
-    # read-only / F-contiguous / list input
+    # read-only / F-contiguous / list input, in fit and predict
     Xr = np.asfortranarray(X.copy())
     Xr.flags.writeable = False
+    Vr = np.asfortranarray(V.copy())
+    Vr.flags.writeable = False
     np.testing.assert_array_equal(m.predict(Xr), p)
     np.testing.assert_array_equal(m.predict(X.tolist()), p)
+    # (F order changes the summation order of the fit's reductions: equal to rounding)
+    np.testing.assert_allclose(clone(m).fit(Xr, Vr).predict(X), p, rtol=1e-8, atol=1e-10)
+    np.testing.assert_array_equal(clone(m).fit(X.tolist(), V.tolist()).predict(X), p)
     with pytest.raises(ValueError):
         m.predict(np.where(np.arange(len(X))[:, None] == 0, np.nan, X))
     assert np.isfinite(m.score(X, V))
+    # in a pipeline: same predictions and score
+    pipe = make_pipeline(clone(m)).fit(X, V)
+    np.testing.assert_array_equal(pipe.predict(X), p)
+    assert pipe.score(X, V) == m.score(X, V)
+    assert not hasattr(m, "decision_function") and not hasattr(m, "predict_proba")
 
 
-# --------------------------------------------------------------------------- model files
+def test_fit_leaves_params_and_inputs_untouched():
+    """check_estimators_overwrite_params, check_dont_overwrite_parameters, check_dict_unchanged."""
+    X, V = spiral(2, n=40, seed=6)
+    X0, V0 = X.copy(), V.copy()
+    m = SEDS(2, objective="mse", max_iter=20, reg=1e-3, random_state=np.int64(4))
+    params = m.get_params(deep=True)
+    before = set(vars(m))
+    m.fit(X, V)
+    after = m.get_params(deep=True)
+    assert after.keys() == params.keys()
+    for k in params:
+        assert after[k] is params[k] or after[k] == params[k], k
+    np.testing.assert_array_equal(X, X0)
+    np.testing.assert_array_equal(V, V0)
+    added = set(vars(m)) - before
+    assert added and all(a.endswith("_") or a.startswith("_") for a in added), added
+    assert {"priors_", "means_", "covariances_", "A_", "conditional_covariances_", "n_features_in_"} <= added
+    state = pickle.dumps(vars(m))
+    for method in (m.predict, m.velocity):
+        method(X)
+    m.score(X, V)
+    m.conditional_logpdf(X, V)
+    m.joint_logpdf(X, V)
+    m.gmr_terms(X)
+    assert pickle.dumps(vars(m)) == state  # predicting changes nothing
 
 
-def test_model_file_round_trip_is_exact(tmp_path):
-    X, V = spiral(2, seed=2)
-    m = SEDS(3, objective="mse", max_iter=100, random_state=1).fit(X, V)
-    prov = {"trials": ["p1/red/full/1", "p1/red/full/2"], "data_sha256": "ab" * 32}
-    path = tmp_path / "models" / "careful.json"
-    save_model(m, path, provenance=prov)
-    text = path.read_text()
-    assert text == dumps_model(m, provenance=prov)
-    doc = json.loads(text)
-    assert list(doc) == sorted(doc) and doc["provenance"] == prov
-    assert "fit_time" not in text and doc["estimator_params"]["objective"] == "mse"
-    m2 = load_model(path)
-    Xq = np.random.default_rng(0).normal(size=(200, 2)) * 20
-    np.testing.assert_array_equal(m2.predict(Xq), m.predict(Xq))
-    np.testing.assert_array_equal(m2.conditional_logpdf(Xq, Xq), m.conditional_logpdf(Xq, Xq))
-    np.testing.assert_array_equal(m2.joint_logpdf(Xq, Xq), m.joint_logpdf(Xq, Xq))
-    for attr in ("priors_", "means_", "covariances_", "A_"):
-        np.testing.assert_array_equal(getattr(m2, attr), getattr(m, attr))
-    assert dumps_model(m2, provenance=prov) == text  # byte-identical re-save
-    assert not list(path.parent.glob(".*tmp*"))  # no temporary left behind
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+def test_nan_and_inf_refused(bad):
+    """check_estimators_nan_inf: in X or Xdot for fit, in X for every prediction method."""
+    X, V = spiral(2, n=30, seed=7)
+    m = SEDS(2, max_iter=20, random_state=0).fit(X, V)
+    for which in ("X", "V"):
+        Xb, Vb = X.copy(), V.copy()
+        (Xb if which == "X" else Vb)[4, 1] = bad
+        with pytest.raises(ValueError, match="NaN|infinity"):
+            SEDS(2, max_iter=5, random_state=0).fit(Xb, Vb)
+    Xb = X.copy()
+    Xb[2, 0] = bad
+    for method in (m.predict, m.velocity):
+        with pytest.raises(ValueError, match="NaN|infinity"):
+            method(Xb)
+    for method in (m.score, m.conditional_logpdf, m.joint_logpdf):
+        with pytest.raises(ValueError, match="NaN|infinity"):
+            method(Xb, V)
 
 
-def test_model_file_1d_y(tmp_path):
+def test_dtypes():
+    """check_estimators_dtypes, check_dtype_object, check_regressors_int: inputs are read as float64."""
+    X, V = spiral(2, n=40, seed=8)
+    kw = dict(n_components=2, max_iter=30, random_state=0)
+    for dtype in (np.float32, np.int64, np.int32):
+        Xd, Vd = X.astype(dtype), V.astype(dtype)
+        a = SEDS(**kw).fit(Xd, Vd)
+        b = SEDS(**kw).fit(Xd.astype(np.float64), Vd.astype(np.float64))
+        np.testing.assert_array_equal(a.means_, b.means_)
+        assert a.predict(Xd).dtype == np.float64
+        np.testing.assert_array_equal(a.predict(Xd), b.predict(Xd.astype(np.float64)))
+    ref = SEDS(**kw).fit(X, V)
+    np.testing.assert_array_equal(SEDS(**kw).fit(X.astype(object), V.astype(object)).means_, ref.means_)
+    np.testing.assert_array_equal(ref.predict(X.astype(object)), ref.predict(X))
+    with pytest.raises(ValueError, match="could not convert string"):
+        SEDS(**kw).fit(np.full(X.shape, "a", dtype=object), V)
+    with pytest.raises(ValueError, match="could not convert string"):
+        ref.predict(np.full(X.shape, "a", dtype=object))
+
+
+def test_predict_needs_2d_input_with_the_fitted_features():
+    """check_fit2d_predict1d, check_n_features_in(_after_fitting), check_fit_check_is_fitted."""
+    X, V = spiral(2, n=30, seed=9)
+    m = SEDS(2, max_iter=20, random_state=0)
+    for call in (lambda: m.predict(X), lambda: m.velocity(X), lambda: m.velocity_function(),
+                 lambda: m.conditional_logpdf(X, V), lambda: m.joint_logpdf(X, V), lambda: m.gmr_terms(X),
+                 lambda: m.constraint_report(), lambda: m.n_parameters(), lambda: m.gmr_params()):  # fmt: skip
+        with pytest.raises(NotFittedError):
+            call()
+    assert not hasattr(m, "n_features_in_")
+    m.fit(X, V)
+    for method in (m.predict, m.velocity):
+        with pytest.raises(ValueError, match="2D array"):
+            method(X[0])
+        with pytest.raises(ValueError, match="3 features, but SEDS is expecting 2"):
+            method(np.zeros((4, 3)))
+    with pytest.raises(ValueError, match="2D array"):
+        m.score(X[0], V[0])
+    m1 = SEDS(2, max_iter=20, random_state=0).fit(X[:, :1], V[:, :1])
+    with pytest.raises(ValueError, match="2D array"):
+        m1.predict(X[:, 0])  # even with one feature, a 1-D X is refused
+
+
+# --------------------------------------------------------------------------- 1-D models
+
+
+def test_shapes_1d():
     X, V = reaching_1d()
-    m = SEDS(2, max_iter=40, random_state=0).fit(X, V[:, 0])
-    save_model(m, tmp_path / "m.json", provenance={})
-    m2 = load_model(tmp_path / "m.json")
-    assert m2.predict(X).shape == (len(X),)
-    np.testing.assert_array_equal(m2.predict(X), m.predict(X))
-
-
-# --------------------------------------------------------------------------- rollout
-
-
-def test_rollout_shapes_and_methods():
-    X, V = spiral(2, seed=4)
-    m = SEDS(2, max_iter=60, random_state=0).fit(X, V)
-    t = rollout(m, X[0], 0.01, n_steps=50)
-    assert t.shape == (51, 1, 2) and np.array_equal(t[0, 0], X[0])
-    t2 = rollout(m, X[:5], 0.01, n_steps=20, method="euler")
-    assert t2.shape == (21, 5, 2)
-    t3 = rollout(m.velocity, X[:2], 0.01, tol=1e-2)
-    assert np.all(np.linalg.norm(t3[-1], axis=1) < 1e-2)
-    # RK4 agrees with a fine Euler integration
-    fine = rollout(m, X[0], 0.0005, n_steps=400, method="euler")[-1]
-    np.testing.assert_allclose(rollout(m, X[0], 0.01, n_steps=20)[-1], fine, rtol=1e-2, atol=1e-2)
+    m2 = SEDS(2, max_iter=50, random_state=0).fit(X, V)
+    m1 = SEDS(2, max_iter=50, random_state=0).fit(X, V[:, 0])
+    assert m2.predict(X).shape == (len(X), 1)
+    assert m1.predict(X).shape == (len(X),)  # mirrors y, as scikit-learn regressors do
+    assert m1.velocity(X).shape == (len(X), 1)
+    np.testing.assert_array_equal(m1.velocity(X), m2.predict(X))
+    assert m1.conditional_logpdf(X, V[:, 0]).shape == (len(X),)
+    assert m1.joint_logpdf(X, V).shape == (len(X),)
     with pytest.raises(ValueError):
-        rollout(m, X[0], 0.01)
+        m2.conditional_logpdf(X, np.hstack([V, V]))
 
 
-def test_n_init_keeps_the_best_start():
-    X, V = spiral(2, seed=3)
-    one = SEDS(3, objective="mse", max_iter=80, random_state=0).fit(X, V)
-    three = SEDS(3, objective="mse", max_iter=80, n_init=3, random_state=0).fit(X, V)
-    _check_constraints(three)
-    assert three.mse_ <= one.mse_ * (1 + 1e-9)  # the first start is the n_init=1 fit
-    with pytest.raises(ValueError, match="n_init"):
-        SEDS(n_init=0).fit(X, V)
+def test_gmr_params_1d():
+    X, V = reaching_1d()
+    m = SEDS(3, max_iter=60, random_state=0).fit(X, V)
+    params = m.gmr_params()
+    assert isinstance(params, GMRParams)
+    pri, mx, mv, vx, A, cv = params
+    x = X[:, 0]
+    w = pri * np.exp(-0.5 * (x[:, None] - mx) ** 2 / vx) / np.sqrt(2 * np.pi * vx)
+    h = w / w.sum(1, keepdims=True)
+    np.testing.assert_allclose(np.sum(h * (mv + A * (x[:, None] - mx)), 1), m.predict(X)[:, 0], rtol=1e-7, atol=1e-10)
+    dens = np.sum(h * np.exp(-0.5 * (V[:, 0, None] - mv - A * (x[:, None] - mx)) ** 2 / cv) / np.sqrt(2 * np.pi * cv), 1)
+    np.testing.assert_allclose(np.log(dens), m.conditional_logpdf(X, V), rtol=1e-7, atol=1e-9)
+    with pytest.raises(ValueError):
+        SEDS(1, max_iter=5).fit(np.ones((5, 2)) * [1, 2], np.ones((5, 2))).gmr_params()

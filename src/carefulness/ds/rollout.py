@@ -10,9 +10,8 @@ from numpy.typing import ArrayLike, NDArray
 
 def _field(model) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
     """(m, d) -> (m, d) velocity function of a fitted SEDS, any object with ``velocity``/``predict``, or a callable."""
-    if hasattr(model, "_velocity"):
-        model.velocity(np.zeros((1, model.n_features_in_)))  # checks it is fitted, once
-        return model._velocity
+    if hasattr(model, "velocity_function"):
+        return model.velocity_function()  # checks it is fitted, once; no checks per call
     if hasattr(model, "velocity"):
         return lambda x: np.asarray(model.velocity(x), dtype=float).reshape(x.shape)
     if hasattr(model, "predict"):

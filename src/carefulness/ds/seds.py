@@ -47,8 +47,9 @@ from __future__ import annotations
 import functools
 import time
 import warnings
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass
-from typing import Any, Iterable
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -62,6 +63,7 @@ from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_array, check_is_fitted, validate_data
 
 from .gmm import LOG_2PI, batched_matvec, cholesky_pd, linear_terms, log_gaussian
+from .gmr import GMRParams
 
 OBJECTIVES = ("likelihood", "mse")
 
@@ -341,8 +343,18 @@ class SEDS(RegressorMixin, BaseEstimator):
     loglik_ : float, mean joint log-likelihood per training sample (original units).
     mse_ : float, mean squared velocity error per sample and dimension [unit^2/s^2].
     bic_ : float, Bayesian information criterion on the training data.
+    n_samples_ : int, number of training samples.
+    y_1d_ : bool, whether ``fit`` was given a 1-D y (then ``predict`` returns (n,)).
     fit_time_ : float, wall-clock seconds of ``fit`` (never written to model files).
+
+    A fitted model can be rebuilt from its parameters and fitted attributes
+    (what a model file stores) with :meth:`from_fitted_attributes`.
     """
+
+    #: Fitted attributes :meth:`from_fitted_attributes` requires (model files store them).
+    REQUIRED_FITTED = ("priors_", "means_", "covariances_", "A_", "conditional_covariances_", "n_features_in_")
+    #: Further fitted attributes it accepts.
+    OPTIONAL_FITTED = ("y_1d_", "n_samples_", "n_iter_", "converged_", "loglik_", "mse_", "bic_")
 
     def __init__(
         self,
@@ -407,7 +419,7 @@ class SEDS(RegressorMixin, BaseEstimator):
         self._check_params()
         X, y = validate_data(self, X, y, multi_output=True, y_numeric=True, dtype=np.float64)
         y = np.asarray(y, dtype=np.float64)
-        self._y_1d = y.ndim == 1
+        self.y_1d_ = y.ndim == 1
         V = y.reshape(-1, 1) if y.ndim == 1 else y
         n, d = X.shape
         K = int(self.n_components)
@@ -539,11 +551,60 @@ class SEDS(RegressorMixin, BaseEstimator):
         self.conditional_covariances_ = 0.5 * (Q + np.swapaxes(Q, -1, -2))
         self._derive()
 
+    @classmethod
+    def from_fitted_attributes(cls, params: Mapping[str, Any], attributes: Mapping[str, Any]) -> "SEDS":
+        """A fitted SEDS rebuilt from constructor ``params`` and fitted ``attributes``.
+
+        ``attributes`` maps names of :data:`REQUIRED_FITTED` (all needed) and
+        :data:`OPTIONAL_FITTED` to values (arrays as nested lists or arrays;
+        they are stored as float64). The result predicts bit-for-bit like the
+        model the attributes came from. Raises ``TypeError`` for an unknown
+        parameter, ``ValueError`` for missing, unknown or inconsistent
+        attributes (and ``numpy.linalg.LinAlgError`` for a covariance that is
+        not positive definite).
+        """
+        model = cls(**params)
+        missing = [k for k in cls.REQUIRED_FITTED if k not in attributes]
+        unknown = sorted(set(attributes) - set(cls.REQUIRED_FITTED) - set(cls.OPTIONAL_FITTED))
+        if missing or unknown:
+            raise ValueError(f"fitted attributes: missing {missing}, unknown {unknown}")
+        try:
+            arr = {k: np.asarray(attributes[k], dtype=np.float64) for k in cls.REQUIRED_FITTED[:5]}
+            d = int(attributes["n_features_in_"])
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"fitted attributes are not arrays of numbers ({exc})") from None
+        if d < 1:
+            raise ValueError(f"n_features_in_ = {d}, expected >= 1")
+        if arr["priors_"].ndim != 1 or arr["priors_"].size < 1:
+            raise ValueError(f"priors_ has shape {arr['priors_'].shape}, expected (K,) with K >= 1")
+        K = arr["priors_"].shape[0]
+        shapes = {"means_": (K, 2 * d), "covariances_": (K, 2 * d, 2 * d),
+                  "A_": (K, d, d), "conditional_covariances_": (K, d, d)}  # fmt: skip
+        for k, shape in shapes.items():
+            if arr[k].shape != shape:
+                raise ValueError(f"{k} has shape {arr[k].shape}, expected {shape} (K = {K}, d = {d})")
+        for k in cls.REQUIRED_FITTED[:5]:
+            if not np.all(np.isfinite(arr[k])):
+                raise ValueError(f"{k} holds non-finite values")
+        model.priors_ = arr["priors_"]
+        model.means_ = arr["means_"]
+        model.covariances_ = arr["covariances_"]
+        model.A_ = arr["A_"]
+        model.conditional_covariances_ = arr["conditional_covariances_"]
+        model.n_features_in_ = d
+        model.y_1d_ = bool(attributes.get("y_1d_", False))
+        kinds = {"n_samples_": int, "n_iter_": int, "converged_": bool, "loglik_": float, "mse_": float, "bic_": float}
+        for k, kind in kinds.items():
+            if attributes.get(k) is not None:
+                setattr(model, k, kind(attributes[k]))
+        model._derive()
+        return model
+
     def _derive(self) -> None:
         """Cache the quantities prediction needs, computed only from the public attributes.
 
-        Both ``fit`` and ``load_model`` call this, so a reloaded model predicts
-        bit-for-bit like the original.
+        Both ``fit`` and :meth:`from_fitted_attributes` call this, so a
+        reloaded model predicts bit-for-bit like the original.
         """
         d = self.A_.shape[1]
         self._d = d
@@ -586,6 +647,17 @@ class SEDS(RegressorMixin, BaseEstimator):
         """GMR velocity f(x) at states X (n, d) -> (n, d), always 2-D [unit/s]."""
         return self._velocity(self._check_X(X))
 
+    def velocity_function(self) -> Callable[[NDArray[np.float64]], NDArray[np.float64]]:
+        """``f`` as a fast callable (m, d) -> (m, d) [unit/s], for integrators.
+
+        Checks once that the model is fitted; the callable then skips every
+        input check, so give it float64 arrays of shape (m, d). Same numbers
+        as :meth:`velocity`.
+        """
+        check_is_fitted(self)
+        self.velocity(np.zeros((1, self.n_features_in_)))
+        return self._velocity
+
     def predict(self, X: ArrayLike) -> NDArray[np.float64]:
         """GMR velocity f(x) at states X (n, d) -> (n, d) [unit/s].
 
@@ -593,7 +665,7 @@ class SEDS(RegressorMixin, BaseEstimator):
         scikit-learn regressors; ``velocity`` is always (n, d).
         """
         f = self.velocity(X)
-        return f[:, 0] if getattr(self, "_y_1d", False) else f
+        return f[:, 0] if getattr(self, "y_1d_", False) else f
 
     def gmr_terms(self, X: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
         """Gating weights h (n, K) and component velocities f_k = A_k x (n, K, d); f = sum_k h f_k."""
@@ -622,18 +694,19 @@ class SEDS(RegressorMixin, BaseEstimator):
         g = linear_terms(self.A_, X)
         return logsumexp(a + log_gaussian(V[:, None, :] - g, self._chol_q), axis=1)
 
-    def gmr_params(self) -> tuple[NDArray[np.float64], ...]:
-        """1-D only: ``(priors, mu_x, mu_xdot, var_x, A, cond_var)``, each (K,).
+    def gmr_params(self) -> GMRParams:
+        """1-D only: ``(priors, mu_x, mu_xdot, var_x, A, cond_var)``, each (K,), copies.
 
-        The arrays of the scalar GMR (``carefulness.belief.GMRParams`` order):
-        ``f(x) = sum_k h_k(x) (mu_xdot_k + A_k (x - mu_x_k))``, ``h_k`` from
-        ``priors`` and ``N(x; mu_x, var_x)``; ``cond_var`` the variance of xdot
-        given x [unit^2/s^2].
+        The arrays of the 1-D GMR (:class:`carefulness.ds.gmr.GMRParams`, a
+        named tuple; ``carefulness.ds.gmr.GMR1D(model.gmr_params())`` is the
+        fast evaluator): ``f(x) = sum_k h_k(x) (mu_xdot_k + A_k (x - mu_x_k))``,
+        ``h_k`` from ``priors`` and ``N(x; mu_x, var_x)``; ``cond_var`` the
+        variance of xdot given x [unit^2/s^2].
         """
         check_is_fitted(self)
         if self.A_.shape[1] != 1:
             raise ValueError(f"gmr_params() is for 1-D models; this one has d = {self.A_.shape[1]}")
-        return (
+        return GMRParams(
             self.priors_.copy(),
             self.means_[:, 0].copy(),
             self.means_[:, 1].copy(),
