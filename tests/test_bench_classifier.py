@@ -26,4 +26,4 @@ def test_bench_uses_no_private_name_of_another_module():
         if isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__"):
             # only its own objects' attributes (self._x of the bench's own classes)
             assert isinstance(node.value, ast.Name) and node.value.id == "self", ast.unparse(node)
-    assert "_ReachGMR" in own
+    assert "ReachGMR" in own

@@ -10,8 +10,6 @@ def test_fig7_renders_offscreen(tmp_path):
     import matplotlib.image as mpimg
     import numpy as np
 
-    from carefulness import report
-
     render_setup(tmp_path / "a")
     render_setup(tmp_path / "b")
     img = mpimg.imread(tmp_path / "a.png")

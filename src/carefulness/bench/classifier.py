@@ -19,7 +19,7 @@ import numpy as np
 from carefulness.belief import DSModel, PaperClassifier, SequentialLLRClassifier
 
 
-class _ReachGMR:
+class ReachGMR:
     """A hand-built 1-D GMR over (x, xdot): a bell-shaped reach to x = 0 with peak speed ``peak`` [m/s]."""
 
     def __init__(self, peak: float) -> None:
@@ -147,7 +147,7 @@ def run(
         references; ``decision_step_median`` on the synthetic trials.
     """
     if models is None:
-        models = [_ReachGMR(0.9), _ReachGMR(0.55)]
+        models = [ReachGMR(0.9), ReachGMR(0.55)]
     X, XD = _synthetic_trials(models, n_trials, T, dt, seed)
     paper = PaperClassifier(models, eps=eps, dt=dt)
     llr = SequentialLLRClassifier(models, threshold=llr_threshold, dt=dt)

@@ -60,9 +60,9 @@ def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: i
     from carefulness.robot.trajectory import TaskParams
 
     if models is None:
-        from carefulness.bench.classifier import _ReachGMR
+        from carefulness.bench.classifier import ReachGMR
 
-        models = [_ReachGMR(0.9), _ReachGMR(0.55)]
+        models = [ReachGMR(0.9), ReachGMR(0.55)]
     clf = PaperClassifier(models, eps=eps, dt=dt)
     scene = build_scene()
     m = scene.model

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 from sklearn.utils.validation import check_is_fitted
 
-from carefulness.atomic import write_text
+from carefulness.io.atomic import write_text
 from carefulness.ds.seds import SEDS
 from carefulness.errors import ModelFileError
 
