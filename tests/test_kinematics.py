@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-import polars as pl
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -24,7 +23,6 @@ from carefulness.kinematics import (
     savgol_window,
     smooth,
 )
-from carefulness.trial import Trial, TrialId
 
 from _reaches import ONE, PARAMS, RATE, Reach, make_trial, min_jerk, recording  # noqa: E402
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from _cohort import PARTICIPANTS, REPO, STILL, run_stages, truth_rejects, write_still
+from _cohort import PARTICIPANTS, REPO, run_stages, truth_rejects
 from carefulness.errors import StageError, StrictModeError
 from carefulness.io import mcap
 from carefulness.io.layout import discover_trials

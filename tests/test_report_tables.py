@@ -9,7 +9,7 @@ import numpy as np
 import polars as pl
 import pytest
 
-from _predictions import C, NC, frame, make_pred, make_small_replays, pred_row, replay_table
+from _predictions import C, NC, frame, make_pred, make_small_replays, replay_table
 from carefulness.io.tables import polars_schema, write_csv
 from carefulness.report import tables
 from carefulness.schema import PREDICTIONS
@@ -188,7 +188,6 @@ def test_outcome_table_matches_per_trial_records():
     import numpy as np
     import polars as pl
 
-    from carefulness import report
 
     rng = np.random.default_rng(3)
     n = 40
@@ -221,7 +220,6 @@ def test_outcome_table_matches_per_trial_records():
 def test_table_i_beside_the_paper():
     import polars as pl
 
-    from carefulness import report
 
     rows = []
     for i in range(10):
@@ -241,7 +239,6 @@ def test_table_i_beside_the_paper():
 def test_calibration_and_decision_tables():
     import polars as pl
 
-    from carefulness import report
 
     rows = []
     for i, (true, p, step) in enumerate([("careful", 0.9, 0), ("careful", 0.6, 10), ("not_careful", 0.2, 0),

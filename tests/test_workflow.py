@@ -88,7 +88,7 @@ def key_of(rel: str) -> tuple[str, ...]:
 def dry_run_jobs(out: str) -> list[tuple[str, str | None]]:
     """(rule, participant wildcard or None) for every job a dry-run lists."""
     jobs: list[tuple[str, str | None]] = []
-    rule = None
+    rule, wc = None, None
     for line in out.splitlines():
         m = re.match(r"^(?:local)?rule (\S+):$", line.strip())
         if m:
@@ -199,9 +199,9 @@ def test_rerun_from_scratch_is_byte_identical(wf) -> None:
     a, b = wf["a"], wf["b"]
     files = sorted(p.relative_to(a) for p in a.rglob("*") if p.is_file())
     assert sorted(p.relative_to(b) for p in b.rglob("*") if p.is_file()) == files
-    # Logs differ (timings); the per-participant ingest manifests name their output path.
+    # Logs and benchmarks differ (timings); the per-participant ingest manifests name their output path.
     skip = {Path("ingest") / f"{p}.tsv" for p in COHORT}
-    compared = [f for f in files if f.parts[0] != "logs" and f not in skip]
+    compared = [f for f in files if f.parts[0] not in ("logs", "benchmarks") and f not in skip]
     assert any(f.suffix == ".png" for f in compared) and any(f.suffix == ".json" for f in compared)
     assert any(f.suffix == ".mcap" for f in compared) and any(f.suffix == ".md" for f in compared)
     differ = [str(f) for f in compared if (a / f).read_bytes() != (b / f).read_bytes()]

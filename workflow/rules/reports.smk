@@ -140,7 +140,6 @@ rule report_robot:
 rule summary:
     input:
         predictions=f"{RESULTS}/report/predictions.csv",
-        confusion=f"{RESULTS}/report/confusion.csv",
         anticipation=f"{RESULTS}/report/anticipation.csv",
         calibration=f"{RESULTS}/report/calibration.csv",
         fig2=f"{RESULTS}/report/fig2_duration_speed.csv",

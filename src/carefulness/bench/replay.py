@@ -25,7 +25,10 @@ def _trials(trials: Path | None, n: int, seed: int) -> list[tuple[str, np.ndarra
     if trials is not None:
         import polars as pl
 
-        df = pl.read_parquet(trials).filter(pl.col("label").is_not_null())
+        from carefulness.io.tables import read_parquet
+        from carefulness.schema import TRIALS, names
+
+        df = read_parquet(trials, names(TRIALS)).filter(pl.col("label").is_not_null())
         keys = sorted({tuple(r) for r in df.select("participant", "object", "condition", "trial").iter_rows()})
         rng = np.random.default_rng(seed)
         pick = sorted(rng.choice(len(keys), size=min(n, len(keys)), replace=False).tolist())

@@ -149,7 +149,7 @@ def summary(results: Path, logs: str, out: Path) -> None:
         n_trials=pred.height // 3,
         n_rejected=rejected.height,
         fig2=read_csv(rep / "fig2_duration_speed.csv"),
-        confusion_rows_=read_csv(rep / "confusion.csv"),
+        pred=pred,
         table1=read_csv(rep / "table1.csv"),
         outcomes=read_csv(rep / "outcomes.csv"),
         anticipation_=read_csv(rep / "anticipation.csv"),

@@ -7,6 +7,8 @@ from typing import Any
 import numpy as np
 import polars as pl
 
+from carefulness.report.tables import CLASSIFIER_NAMES, SPLIT_NAMES, accuracy
+
 #: Paper headline numbers quoted in summary.md (Duarte et al. 2020).
 PAPER = {
     "table_i": "empty: 0.80 not careful / 0.20 careful; full: 0.07 not careful / 0.93 careful",
@@ -30,7 +32,7 @@ def summary_markdown(
     n_trials: int,
     n_rejected: int,
     fig2: pl.DataFrame,
-    confusion_rows_: pl.DataFrame,
+    pred: pl.DataFrame,
     table1: pl.DataFrame,
     outcomes: pl.DataFrame,
     anticipation_: pl.DataFrame,
@@ -61,9 +63,7 @@ def summary_markdown(
     for clf, name in CLASSIFIER_NAMES.items():
         cells = []
         for split in SPLIT_NAMES:
-            d = confusion_rows_.filter((pl.col("classifier") == clf) & (pl.col("split") == split))
-            n = int(d["count"].sum())
-            ok = int(d.filter(pl.col("true_label") == pl.col("predicted_label"))["count"].sum())
+            ok, n = accuracy(pred, clf, split)  # a tie counts as wrong, as in confusion.md
             cells.append(f"{ok / n:.2f} ({ok}/{n})" if n else "n/a")
         L.append(f"| {name} | " + " | ".join(cells) + " |")
     L += ["", "## Table I: pick and place", "", f"Paper: {PAPER['table_i']}.", "",

@@ -46,6 +46,14 @@ def confusion(pred: pl.DataFrame, classifier: str, split: str) -> tuple[np.ndarr
     return counts, rates
 
 
+def accuracy(pred: pl.DataFrame, classifier: str, split: str) -> tuple[int, int]:
+    """(correct, trials) of one classifier on one split's labelled trials; a tie (no label) counts as wrong."""
+    d = pred.filter(
+        (pl.col("classifier") == classifier) & (pl.col("split") == split) & pl.col("true_label").is_in(list(LABELS))
+    )
+    return int((d["predicted_label"] == d["true_label"]).sum()), d.height
+
+
 def confusion_rows(pred: pl.DataFrame) -> list[dict[str, Any]]:
     """Every (classifier, split) confusion matrix as long-format rows."""
     rows = []
@@ -76,12 +84,10 @@ def confusion_markdown(pred: pl.DataFrame, synthetic: bool, paper: dict[str, Any
     for clf, cname in CLASSIFIER_NAMES.items():
         for split, sname in SPLIT_NAMES.items():
             counts, rates = confusion(pred, clf, split)
-            n = pred.filter(
-                (pl.col("classifier") == clf) & (pl.col("split") == split) & pl.col("true_label").is_in(list(LABELS))
-            ).height
+            ok, n = accuracy(pred, clf, split)
             if n == 0:
                 continue
-            acc = np.trace(counts) / n  # a tie counts as wrong
+            acc = ok / n  # a tie counts as wrong
             out.append(f"## {cname}: {sname} ({n} trials, accuracy {acc:.2f})")
             out.append("")
             out.append("| true \\ predicted | not careful | careful |")
