@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from carefulness.io import LogFormatError, read_trial, sniff_format
 from carefulness.trial import TrialId
@@ -62,17 +64,72 @@ def test_time_layout_rate_given(tmp_path: Path) -> None:
     assert tr.rate_hz == 100.0 and tr.meta["rate_source"] == "given"
 
 
-def test_frame_layout_with_untracked(tmp_path: Path) -> None:
-    tr = read(write(tmp_path, "\r\n".join(frame_rows(60, blank_every=7)) + "\r\n"))
+def test_frame_layout_read_as_capture_frames(tmp_path: Path) -> None:
+    tr = read(write(tmp_path, "\r\n".join(frame_rows(60, blank_every=7)) + "\r\n"), legacy_frame_column="capture")
     assert tr.meta["layout"] == "frame,x,y,z" and tr.rate_hz == 120.0 and tr.meta["rate_source"] == "default"
+    assert tr.meta["clock"] == "frame column read as capture frames at 120 Hz (t = frame / rate)"
     assert tr.frame[0] == 100 and tr.t[0] == pytest.approx(100 / 120.0)
     assert np.isnan(tr.position[7]).all() and (~tr.valid).sum() == 8
     np.testing.assert_allclose(np.diff(tr.t), 1 / 120.0)
 
 
 def test_frame_layout_rate_from_config(tmp_path: Path) -> None:
-    tr = read(write(tmp_path, "\n".join(frame_rows(60))), rate_hz=240.0)
-    assert tr.rate_hz == 240.0 and tr.t[1] - tr.t[0] == pytest.approx(1 / 240.0)
+    for reading in ("ticks", "capture"):
+        tr = read(write(tmp_path, "\n".join(frame_rows(60))), rate_hz=240.0, legacy_frame_column=reading)
+        assert tr.rate_hz == 240.0 and tr.t[1] - tr.t[0] == pytest.approx(1 / 240.0)
+
+
+def logger_file(rng: np.random.Generator, n_tracked: int, speed: float = 0.4) -> tuple[str, np.ndarray]:
+    """A frame,x,y,z file as the paper's logger wrote them: one row per logger tick, about one in ten
+    carrying a position, irregular tick gaps (1 to 71), consecutive tracked rows one 120 Hz frame apart.
+
+    Returns the text and the true positions of the tracked rows [m] (a reach at ``speed`` m/s along x
+    with a vertical arc).
+    """
+    k = np.arange(n_tracked)
+    s = k / (n_tracked - 1)
+    pos = np.column_stack([0.3 + speed * k / 120.0, -0.1 + 0.0 * k, 1.0 + 0.05 * np.sin(np.pi * s)])
+    gaps = np.clip(rng.geometric(0.1, size=n_tracked), 1, 71)
+    ticks = 3 + np.cumsum(gaps)
+    rows, tracked = [], dict(zip(ticks.tolist(), pos))
+    for tick in range(int(ticks[-1]) + rng.integers(5, 40)):
+        p = tracked.get(tick)
+        rows.append(f"{tick},,," if p is None else f"{tick},{p[0]:.6f},{p[1]:.6f},{p[2]:.6f}")
+    return "\n".join(rows) + "\n", pos
+
+
+@given(seed=st.integers(0, 2**32 - 1), n_tracked=st.integers(80, 437), speed=st.floats(0.1, 1.2))
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+def test_logger_ticks_files_are_whole_trials_with_the_right_speeds(tmp_path: Path, seed: int, n_tracked: int,
+                                                                  speed: float) -> None:
+    """The real frame,x,y,z layout: every such file is one complete 120 Hz trial, at its true speed."""
+    text, truth = logger_file(np.random.default_rng(seed), n_tracked, speed)
+    rows = text.splitlines()
+    share = n_tracked / len(rows)
+    assert 0.05 < share < 0.2  # about one tracked row in ten, like the real files
+    tr = read(write(tmp_path, text, f"{seed}.csv"))
+    assert tr.n_samples == n_tracked and tr.valid.all()  # complete: no gap, nothing untracked
+    np.testing.assert_allclose(tr.position, truth, atol=1e-6)
+    np.testing.assert_allclose(np.diff(tr.t), 1 / 120.0, rtol=1e-12)
+    v = np.linalg.norm(np.diff(tr.position, axis=0), axis=1) * 120.0  # speed as read [m/s]
+    np.testing.assert_allclose(v, np.linalg.norm(np.diff(truth, axis=0), axis=1) * 120.0, rtol=1e-3, atol=1e-3)
+    assert np.median(v) >= speed  # at least the horizontal speed: never a slow motion
+    assert tr.meta["clock"].startswith(f"inferred: the {n_tracked} tracked rows (of {len(rows)}) read as "
+                                       "consecutive 120 Hz samples")
+    # Read as capture frames, the same file is a slow motion full of gaps (what rejected every such
+    # real file before, as "gap longer than max_gap_s").
+    slow = read(write(tmp_path, text, f"{seed}.csv"), legacy_frame_column="capture", max_gap_s=10.0)
+    assert slow.t[-1] - slow.t[0] > 5 * (tr.t[-1] - tr.t[0])
+    assert (~slow.valid).sum() > 4 * n_tracked
+
+
+def test_frame_layout_with_no_position_at_all(tmp_path: Path) -> None:
+    expect_error(write(tmp_path, "\n".join(f"{k},,," for k in range(30))), None, "no row of its 30 carries a position")
+
+
+def test_unknown_frame_column_reading(tmp_path: Path) -> None:
+    expect_error(write(tmp_path, "\n".join(frame_rows(60))), None, "frame_column 'seconds' is not one of ticks, capture",
+                 legacy_frame_column="seconds")
 
 
 def test_semicolons_and_blanks(tmp_path: Path) -> None:

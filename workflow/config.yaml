@@ -32,6 +32,15 @@ ingest:
   min_samples: 24
   # Refuse files larger than this [MB] (no trial is anywhere near it).
   max_file_mb: 64
+  # How the first column of a legacy frame,x,y,z file is read. "ticks": it
+  # counts logger ticks, and the rows that carry a position are consecutive
+  # 120 Hz capture samples (the paper's own recordings: most rows are empty and
+  # the ticks between tracked rows are irregular, while the displacement from
+  # one tracked row to the next is one capture frame's). "capture": it counts
+  # capture frames (t = frame / 120 Hz; empty rows are untracked frames), for
+  # labs whose frame column is the capture clock. Each trial's metadata says
+  # how its clock was obtained.
+  legacy_frame_column: ticks
 
 kinematics:
   # Output rate of results/trials.parquet [Hz].

@@ -41,11 +41,12 @@ properties:
   ingest:
     type: object
     additionalProperties: false
-    required: [max_gap_s, min_samples, max_file_mb]
+    required: [max_gap_s, min_samples, max_file_mb, legacy_frame_column]
     properties:
       max_gap_s: {type: number, exclusiveMinimum: 0}
       min_samples: {type: integer, minimum: 2}
       max_file_mb: {type: number, exclusiveMinimum: 0}
+      legacy_frame_column: {enum: [ticks, capture]}
   kinematics:
     type: object
     additionalProperties: false

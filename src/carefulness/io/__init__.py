@@ -80,7 +80,9 @@ class _Sha256(threading.Thread):
         return self._hex
 
 
-def read_samples(path: str | Path, data: bytes, *, body: str, rate_hz: float | None = None):
+def read_samples(
+    path: str | Path, data: bytes, *, body: str, rate_hz: float | None = None, legacy_frame_column: str = "ticks"
+):
     """Sniff and parse a file's bytes into unvalidated :class:`~carefulness.io.validate.Samples`."""
     fmt = sniff_bytes(data[:4096], path)
     if fmt == "motive-csv":
@@ -90,7 +92,7 @@ def read_samples(path: str | Path, data: bytes, *, body: str, rate_hz: float | N
     if fmt == "legacy-csv":
         from carefulness.io.legacy import parse_legacy
 
-        return parse_legacy(data, path, body=body, rate_hz=rate_hz)
+        return parse_legacy(data, path, body=body, rate_hz=rate_hz, frame_column=legacy_frame_column)
     from carefulness.io.c3d import parse_c3d
 
     return parse_c3d(data, path, body=body)
@@ -107,6 +109,7 @@ def read_trial(
     max_gap_s: float = 0.25,
     min_samples: int = 24,
     max_file_mb: float = 64,
+    legacy_frame_column: str = "ticks",
 ) -> Trial:
     """Read, convert and validate one trial's log.
 
@@ -124,6 +127,9 @@ def read_trial(
         max_gap_s: longest run of untracked frames between tracked ones [s].
         min_samples: fewest tracked samples that make a trial.
         max_file_mb: refuse larger files [MB = 10^6 bytes], checked before reading.
+        legacy_frame_column: how a legacy ``frame,x,y,z`` file's first column
+            is read: ``ticks`` (logger ticks; the tracked rows are consecutive
+            samples; the paper's recordings) or ``capture`` (capture frames).
 
     Returns:
         The trial, with ``source_path`` as given and ``source_sha256`` of the
@@ -137,7 +143,7 @@ def read_trial(
     path_str = str(path)
     data = _read_bounded(Path(path), max_file_mb)
     digest = _Sha256(data)  # hashes on another core while the file is parsed
-    s = read_samples(path_str, data, body=body, rate_hz=rate_hz)
+    s = read_samples(path_str, data, body=body, rate_hz=rate_hz, legacy_frame_column=legacy_frame_column)
     check_samples(s, path_str, max_gap_s=max_gap_s, min_samples=min_samples)
     return Trial(
         id=identity, t=s.t, position=s.position, orientation=s.orientation, frame=s.frame, rate_hz=s.rate_hz,

@@ -1,13 +1,24 @@
 """Legacy per-trial CSV reader (the layout of the paper's own recordings).
 
 No header; four fields per row, either ``t,x,y,z`` (time [s], position [m]) at
-about 120 Hz, or ``frame,x,y,z`` where untracked frames have empty x, y, z.
-The two are told apart by content: a first column of integers that step by
-one or more is a frame index (``t = frame / rate``, rate from the caller,
-default 120 Hz); anything else is time in seconds (rate from the caller, else
-estimated from the median time step). Commas are the separator; files
-separated by semicolons or tabs are accepted too, and blanks around fields
-are ignored.
+about 120 Hz, or ``frame,x,y,z`` where rows without a position have empty x,
+y, z. The two are told apart by content: a first column of integers that step
+by one or more is a frame column; anything else is time in seconds (rate from
+the caller, else estimated from the median time step).
+
+The ``frame`` column of the paper's own recordings counts *logger ticks*, not
+capture frames: most rows carry no position, the ticks between two tracked
+rows are irregular (1 to 71), yet the displacement from one tracked row to
+the next is that of one 120 Hz capture frame. So by default
+(``frame_column="ticks"``) the tracked rows are read as consecutive samples at
+the capture rate (caller's, default 120 Hz) and the other rows are dropped;
+``frame_column="capture"`` reads the column as capture frames instead
+(``t = frame / rate``; rows without a position become untracked samples), for
+labs whose frame column is the capture clock. Each trial's metadata says how
+its clock was obtained (``clock``).
+
+Commas are the separator; files separated by semicolons or tabs are accepted
+too, and blanks around fields are ignored.
 """
 
 from __future__ import annotations
@@ -22,6 +33,8 @@ from carefulness.errors import LogFormatError
 from carefulness.io.validate import Samples, mark_untracked
 
 FORMAT = "legacy-csv"
+#: Readings of a ``frame,x,y,z`` file's first column (see the module docstring).
+FRAME_COLUMN_READINGS = ("ticks", "capture")
 DEFAULT_RATE_HZ = 120.0
 N_FIELDS = 4
 #: Largest |time| [s] or |frame| accepted (beyond any real capture clock).
@@ -52,16 +65,24 @@ def is_frame_column(col: np.ndarray) -> bool:
     return col.size < 2 or bool(np.median(np.diff(col)) >= 1)
 
 
-def parse_legacy(data: bytes, path: str | Path, *, body: str = "", rate_hz: float | None = None) -> Samples:
+def parse_legacy(
+    data: bytes, path: str | Path, *, body: str = "", rate_hz: float | None = None, frame_column: str = "ticks"
+) -> Samples:
     """Read a legacy CSV's bytes into samples [s, m] (not yet validated).
 
     Args:
         data: the file's bytes.
         path: the file, for messages.
         body: name recorded as the tracked body (the file does not say).
-        rate_hz: capture rate [Hz]; for ``frame,x,y,z`` files the frame
-            period, for ``t,x,y,z`` files the nominal rate (None: estimated).
+        rate_hz: capture rate [Hz]; for ``frame,x,y,z`` files the capture
+            rate (default 120 Hz), for ``t,x,y,z`` files the nominal rate
+            (None: estimated from the time stamps).
+        frame_column: how to read a ``frame,x,y,z`` file's first column:
+            ``ticks`` (logger ticks: the tracked rows are consecutive samples)
+            or ``capture`` (capture frames: ``t = frame / rate``).
     """
+    if frame_column not in FRAME_COLUMN_READINGS:
+        raise LogFormatError(path, f"frame_column {frame_column!r} is not one of {', '.join(FRAME_COLUMN_READINGS)}")
     block = normalise(data)
     values = parse_block(block, path, first_line=1, n_fields=N_FIELDS, columns=[0, 1, 2, 3],
                          names=["t or frame", "x", "y", "z"])
@@ -73,20 +94,34 @@ def parse_legacy(data: bytes, path: str | Path, *, body: str = "", rate_hz: floa
     if rate_hz is not None and not (np.isfinite(rate_hz) and rate_hz > 0):
         raise LogFormatError(path, f"rate_hz {rate_hz!r} is not a positive number")
     meta: dict[str, str] = {}
+    position = np.ascontiguousarray(values[:, 1:4])
+    mark_untracked(position, None)
     if is_frame_column(col):
         rate = float(rate_hz) if rate_hz is not None else DEFAULT_RATE_HZ
-        frame = col.astype(np.int64)
-        t = frame / rate
         meta["layout"] = "frame,x,y,z"
         meta["rate_source"] = "given" if rate_hz is not None else "default"
+        if frame_column == "ticks":
+            tracked = np.flatnonzero(np.isfinite(position).all(axis=1))
+            if tracked.size == 0:
+                raise LogFormatError(path, f"no row of its {col.size} carries a position (x, y, z are empty)")
+            ticks = col[tracked].astype(np.int64)
+            position, lines = np.ascontiguousarray(position[tracked]), lines[tracked]
+            frame = np.arange(tracked.size, dtype=np.int64)
+            t = frame / rate
+            meta["clock"] = (f"inferred: the {tracked.size} tracked rows (of {col.size}) read as consecutive "
+                             f"{rate:g} Hz samples; the frame column counts logger ticks "
+                             f"({int(ticks[0])} to {int(ticks[-1])})")
+        else:
+            frame = col.astype(np.int64)
+            t = frame / rate
+            meta["clock"] = f"frame column read as capture frames at {rate:g} Hz (t = frame / rate)"
     else:
         t = col.copy()
         rate = float(rate_hz) if rate_hz is not None else _estimate_rate(t)
         frame = np.rint((t - t[0]) * rate).astype(np.int64)
         meta["layout"] = "t,x,y,z"
         meta["rate_source"] = "given" if rate_hz is not None else "estimated from time stamps"
-    position = np.ascontiguousarray(values[:, 1:4])
-    mark_untracked(position, None)
+        meta["clock"] = "time column [s]"
     return Samples(t=t, position=position, orientation=None, frame=frame, rate_hz=rate, body=body,
                    source_format=FORMAT, length_unit="m", meta=meta, lines=lines)
 

@@ -21,6 +21,7 @@ def reader_limits(cfg: dict[str, Any]) -> dict[str, Any]:
         "max_gap_s": float(get(cfg, "ingest.max_gap_s")),
         "min_samples": int(get(cfg, "ingest.min_samples")),
         "max_file_mb": float(get(cfg, "ingest.max_file_mb")),
+        "legacy_frame_column": str(get(cfg, "ingest.legacy_frame_column")),
     }
 
 
