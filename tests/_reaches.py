@@ -23,6 +23,7 @@ PARAMS = KinematicsParams(
     offset_speed=0.03,
     min_duration_s=0.2,
     max_gap_s=0.25,
+    min_reach_m=0.02,
 )
 
 

@@ -346,10 +346,17 @@ def test_two_reaches_in_one_recording(first, fraction, chosen):
 
 def test_no_movement_and_too_short_raise():
     tr, _, _ = recording([], 3.0, noise=5e-5)
-    with pytest.raises(KinematicsError, match="no movement"):
+    with pytest.raises(KinematicsError, match=r"near-static: .* less than min_reach_m = 2 cm") as info:
         process_trial(tr, **PARAMS.as_kwargs())
+    assert info.value.time_s == 0.0
+    with pytest.raises(KinematicsError, match="no movement"):
+        process_trial(tr, **replace(PARAMS, min_reach_m=0.0).as_kwargs())
     tr, _, _ = recording([], 3.0, noise=5e-4)  # noise may poke above onset_speed, never for 0.2 s
-    with pytest.raises(KinematicsError, match="no movement|no reach"):
+    with pytest.raises(KinematicsError, match="near-static|no movement|no reach"):
+        process_trial(tr, **PARAMS.as_kwargs())
+    # a wrist that moves 8 mm in all: near-static, whatever its speed
+    tr, _, _ = recording([Reach(t0=1.0, T=0.3, delta=(0.008, 0.0, 0.0))], 3.0)
+    with pytest.raises(KinematicsError, match=r"stays within 0\.[89] cm"):
         process_trial(tr, **PARAMS.as_kwargs())
     tr, _, _ = recording([Reach(t0=1.0, T=0.2, delta=(0.05, 0.0, 0.0))], 3.0)  # ~0.16 s above threshold
     with pytest.raises(KinematicsError, match="min_duration_s"):
@@ -358,6 +365,59 @@ def test_no_movement_and_too_short_raise():
         process_trial(make_trial(np.arange(8) / RATE, np.random.default_rng(0).normal(0, 1e-4, (8, 3))), **PARAMS.as_kwargs())
     with pytest.raises(KinematicsError, match="target"):
         process_trial(tr, **replace(PARAMS, target="start").as_kwargs())
+
+
+@pytest.mark.parametrize(("n_frozen", "repaired"), [(12, True), (25, True), (70, False)])
+def test_frozen_marker_then_a_jump_back(n_frozen: int, repaired: bool):
+    """The marker freezes during the reach, then jumps back to the hand: bridged when short, else rejected."""
+    tr, p, v = recording([ONE], 4.0)
+    pos = tr.position.copy()
+    a = int(1.9 * RATE)
+    pos[a : a + n_frozen] = pos[a - 1]  # frozen output: the last good sample, repeated
+    jump = pos[a + n_frozen].copy()
+    pos[a + n_frozen] = jump + np.array([0.15, 0.0, 0.0])  # a 15 cm single-frame glitch on the way back
+    damaged = make_trial(tr.t, pos)
+    if repaired:
+        seg = process_trial(damaged, **PARAMS.as_kwargs())
+        assert seg.n_frozen == n_frozen and seg.n_glitches == 1
+        on, off = ONE.onset_offset(0.05, 0.03)
+        assert abs(seg.onset_index - idx_of(on)) <= 2 and abs(seg.offset_index - idx_of(off)) <= 2
+        truth = p[seg.onset_index : seg.offset_index + 1]
+        assert float(np.max(np.abs(seg.position - truth))) < 0.01  # the bridge follows the reach within 1 cm
+    else:
+        with pytest.raises(KinematicsError, match=rf"the marker froze for {n_frozen} samples \(longest interpolated: "
+                                                  r"max_gap_s = 0\.250 s\)") as info:
+            process_trial(damaged, **PARAMS.as_kwargs())
+        assert info.value.time_s == pytest.approx(tr.t[a - 1])
+
+
+def test_retraction_straight_after_the_handover_is_cut_at_the_turn():
+    """Approach, then at once (no pause, the speed never under offset_speed) a retraction back."""
+    approach = Reach(t0=0.5, T=0.8, delta=(0.25, 0.05, 0.04))
+    back = Reach(t0=1.2, T=0.6, delta=(-0.1, 0.2, -0.03))  # away and aside, before the approach has stopped
+    tr, p, v = recording([approach, back], 2.5)
+    speed = np.linalg.norm(v, axis=1)
+    i_min = int(np.argmin(speed[int(1.1 * RATE):int(1.4 * RATE)])) + int(1.1 * RATE)
+    assert speed[i_min] > 0.03  # hysteresis alone sees one movement
+    seg = process_trial(tr, **PARAMS.as_kwargs())
+    assert seg.ran_on and seg.n_episodes == 2
+    assert abs(seg.offset_index - i_min) <= 3  # the main stop is the turn
+    assert np.dot(seg.position[-1] - seg.position[0], approach.delta) > 0  # the approach, not the way back
+
+
+def test_a_faster_retraction_is_not_taken_for_the_reach():
+    """A recording that starts late in the approach (only its deceleration) and holds a faster, longer retraction."""
+    approach = Reach(t0=-0.45, T=0.6, delta=(0.25, 0.0, 0.02))  # the recording starts at 75 % of it: 2.6 cm left
+    back = Reach(t0=0.6, T=0.5, delta=(-0.3, 0.0, -0.05))
+    tr, p, v = recording([approach, back], 1.6)
+    seg = process_trial(tr, **PARAMS.as_kwargs())
+    assert seg.started_mid_reach and seg.onset_index == 0 and seg.ran_on
+    assert seg.offset_time_s < 0.6 and np.dot(seg.position[-1] - seg.position[0], approach.delta) > 0
+    # the rule: the movement the recording starts in is the approach, even shorter than min_duration_s
+    short = Reach(t0=-0.5, T=0.6, delta=(0.12, 0.0, 0.0))  # 0.1 s of it left, about 0.6 cm
+    tr, _, _ = recording([short, replace(back, t0=0.4)], 1.4)
+    seg = process_trial(tr, **replace(PARAMS, min_reach_m=0.003).as_kwargs())
+    assert seg.started_mid_reach and seg.duration_s < 0.2
 
 
 def test_a_twitch_does_not_win_over_the_reach():
@@ -381,6 +441,7 @@ def test_from_config():
     assert replace(pp, target="final") == PARAMS
     with pytest.raises(ValueError, match="unknown task"):
         KinematicsParams.from_config(cfg, "juggling")
+    assert (PARAMS.min_reach_m, PARAMS.reversal_window_s) == (0.02, 0.1)
     bad = {**cfg, "kinematics": {k: v for k, v in cfg["kinematics"].items() if k != "onset_speed"}}
     with pytest.raises(ValueError, match="onset_speed"):
         KinematicsParams.from_config(bad, "handover")

@@ -63,10 +63,18 @@ kinematics:
   # Movements in the same direction separated by a pause shorter than this
   # are one movement [s].
   merge_gap_s: 0.15
-  # The reach is the earliest movement whose path length is at least this
-  # fraction of the longest movement's (a reach followed by a retraction of
-  # the same length keeps the reach).
+  # The reach: when the recording starts mid-movement (real recordings start
+  # during the approach), that first movement; otherwise the earliest movement
+  # whose path length is at least this fraction of the longest movement's. A
+  # retraction after the handover is never taken for the reach, even a faster one.
   main_fraction: 0.5
+  # Shortest path a reach covers [m]. A recording whose tracked point never
+  # covers it is near-static (a wrist that never moves) and is rejected.
+  min_reach_m: 0.02
+  # A movement that turns back by more than 90 degrees without stopping (the
+  # retraction straight after the handover) is cut at the turn; the turn is
+  # judged on the path this long before and after it [s].
+  reversal_window_s: 0.1
 
 # Which trials train the models; every other trial is the test set.
 # Default: the paper's: 3 participants with the red cup.

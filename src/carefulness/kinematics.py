@@ -53,6 +53,7 @@ __all__ = [
     "find_episodes",
     "merge_episodes",
     "drop_twitches",
+    "split_reversals",
     "select_reach",
     "distance_to_target",
     "process_trial",
@@ -181,6 +182,7 @@ def fill_gaps(
     *,
     fit_window_s: float = 0.1,
     key: str = "",
+    frozen: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray, int]:
     """Trim leading/trailing untracked samples and fill interior gaps.
 
@@ -204,6 +206,8 @@ def fill_gaps(
         nominal_dt_s: capture frame period [s].
         fit_window_s: one-sided fit window for the gap's end conditions [s].
         key: trial key, for error messages.
+        frozen: (N,) True where a sample was untracked because the marker
+            froze (:func:`reject_frozen`); only used to say so in the message.
 
     Returns:
         ``(t, position, n_interpolated)``: the trimmed times and positions
@@ -228,15 +232,22 @@ def fill_gaps(
     lo, hi = int(r0[first]), int(r1[last])
     if hi - lo < 2:
         raise KinematicsError(key, f"only {hi - lo} tracked sample(s)")
+    fz = None if frozen is None else np.asarray(frozen, bool)[lo:hi]
     t, p, ok = t[lo:hi], np.array(position[lo:hi], dtype=np.float64), ok[lo:hi]
     tv = t[ok]
     missing = np.diff(tv) - nominal_dt_s
     worst = int(np.argmax(missing))
     if missing[worst] > max_gap_s + 1e-9:
+        why = ""
+        if fz is not None:
+            iv = np.flatnonzero(ok)
+            n_fz = int(fz[iv[worst] + 1 : iv[worst + 1]].sum())
+            if n_fz:
+                why = f": the marker froze for {n_fz} samples"
         raise KinematicsError(
             key,
-            f"gap of {missing[worst]:.3f} s without tracking after t = {tv[worst]:.3f} s "
-            f"(longest interpolated: {max_gap_s:.3f} s)",
+            f"gap of {missing[worst]:.3f} s without tracking after t = {tv[worst]:.3f} s{why} "
+            f"(longest interpolated: max_gap_s = {max_gap_s:.3f} s)",
             time_s=float(tv[worst]),
         )
     holes = ~ok
@@ -462,42 +473,103 @@ def merge_episodes(
     return out
 
 
-def drop_twitches(episodes: Sequence[Episode], rate_hz: float, min_duration_s: float) -> list[Episode]:
+def split_reversals(
+    episodes: Sequence[Episode], position: np.ndarray, speed: np.ndarray, rate_hz: float, window_s: float = 0.1
+) -> list[Episode]:
+    """Split episodes where the motion turns back without stopping.
+
+    A handover is often followed at once by the retraction, with no pause
+    (about 30 % of real recordings): the speed dips but never falls under
+    ``offset_speed``, so hysteresis sees one movement. Within an episode, a
+    local minimum of the speed at sample ``k`` is a *reversal* when the path
+    over the ``window_s`` [s] before it and the path over the ``window_s`` after
+    it point more than 90 degrees apart; the episode is cut there: the first
+    part ends at ``k`` (the main stop), the second starts at ``k``.
+
+    Args:
+        episodes: from :func:`find_episodes`, in time order.
+        position: (N, 3) smoothed path [m] on the uniform grid.
+        speed: (N,) speed [m/s] on the same grid.
+        rate_hz: grid rate [Hz].
+        window_s: the look before and after a candidate [s].
+    """
+    w = max(1, int(round(window_s * rate_hz)))
+    steps = np.linalg.norm(np.diff(position, axis=0), axis=1)
+    out: list[Episode] = []
+    for e in episodes:
+        a, b = e.start, e.stop
+        cuts = []
+        last = a
+        for k in range(a + w, b - w + 1):
+            if not (speed[k] <= speed[k - 1] and speed[k] <= speed[k + 1]):
+                continue
+            u = position[k] - position[k - w]
+            v = position[k + w] - position[k]
+            nu, nv = float(np.linalg.norm(u)), float(np.linalg.norm(v))
+            if nu <= 1e-9 or nv <= 1e-9 or k - last < w:
+                continue
+            if float(np.dot(u, v)) < 0.0:
+                cuts.append(k)
+                last = k
+        bounds = [a, *cuts, b]
+        for j in range(len(bounds) - 1):
+            out.append(_episode(position, bounds[j], bounds[j + 1], e.open_start and j == 0,
+                                e.open_end and j == len(bounds) - 2, steps))
+    return out
+
+
+def drop_twitches(
+    episodes: Sequence[Episode], rate_hz: float, min_duration_s: float, min_reach_m: float = 0.0
+) -> list[Episode]:
     """The episodes lasting at least ``min_duration_s`` [s], ``(stop - start) / rate_hz``.
 
     Shorter ones are twitches (noise bursts, the jolt when the receiver takes
-    the cup, an undetected glitch): they are neither merged nor selected.
+    the cup, an undetected glitch): they are neither merged nor selected. An
+    episode the recording starts in (``open_start``) is kept whatever its
+    duration when it covers at least ``min_reach_m`` [m]: the recording began
+    late in the approach, and what is left of it is still the approach.
     """
-    return [e for e in episodes if (e.stop - e.start) / rate_hz >= min_duration_s - 1e-9]
+    return [
+        e for e in episodes
+        if (e.stop - e.start) / rate_hz >= min_duration_s - 1e-9 or (e.open_start and e.path_length >= min_reach_m > 0)
+    ]
 
 
-def select_reach(episodes: Sequence[Episode], main_fraction: float = 0.5) -> int:
+def select_reach(episodes: Sequence[Episode], main_fraction: float = 0.5, min_reach_m: float = 0.0) -> int:
     """Index of the reach among ``episodes``: the segmentation rule.
 
     The full rule, as applied by :func:`process_trial`:
 
     1. episodes by speed hysteresis (:func:`find_episodes`): onset when the
        speed reaches ``onset_speed``, offset at the first later sample under
-       ``offset_speed``;
-    2. twitches shorter than ``min_duration_s`` are dropped (:func:`drop_twitches`);
+       ``offset_speed``; an episode that turns back without stopping is cut at
+       the turn (:func:`split_reversals`);
+    2. twitches shorter than ``min_duration_s`` are dropped, except the
+       movement the recording starts in (:func:`drop_twitches`);
     3. the rest merge across dips of at most ``merge_gap_s`` that keep the
        direction of motion (:func:`merge_episodes`);
-    4. the reach is the *earliest* episode whose path length is at least
-       ``main_fraction`` times the longest one's (this function).
-       ``main_fraction = 1`` selects the longest (ties: the earliest); the
-       default 0.5 prefers the first substantial movement, so a reach followed
-       by an equally long retraction, or several similar reaches in one
-       recording, give the first one rather than whichever is a hair longer.
+    4. the reach (this function): when the recording starts mid-movement (the
+       common case in real captures: recordings start during the approach),
+       that first movement, if it covers at least ``min_reach_m`` [m];
+       otherwise the *earliest* episode whose path length is at least
+       ``main_fraction`` times the longest one's (and ``min_reach_m``). So a
+       retraction after the handover, even a longer or faster one, is never
+       taken for the reach. ``main_fraction = 1`` selects the longest (ties:
+       the earliest).
 
-    Returns -1 for no episodes.
+    Returns -1 when no episode covers ``min_reach_m``.
     """
     if not episodes:
         return -1
+    first = episodes[0]
+    if first.open_start and first.path_length >= min_reach_m:
+        return 0
     longest = max(e.path_length for e in episodes)
+    need = max(main_fraction * longest, min_reach_m)
     for i, e in enumerate(episodes):
-        if e.path_length >= main_fraction * longest:
+        if e.path_length >= need - 1e-12:
             return i
-    return int(np.argmax([e.path_length for e in episodes]))  # pragma: no cover  (fraction > 1)
+    return -1
 
 
 # --------------------------------------------------------------------------
@@ -555,6 +627,8 @@ class Segment:
         n_glitches, n_frozen: raw samples removed as glitches / frozen output.
         n_interpolated: raw rows filled by gap interpolation.
         recording_duration_s: duration of the cleaned, trimmed recording [s].
+        first_speed: speed at the recording's first sample [m/s] (real
+            recordings start mid-reach: most hold only the deceleration).
     """
 
     t: np.ndarray
@@ -577,6 +651,7 @@ class Segment:
     n_frozen: int
     n_interpolated: int
     recording_duration_s: float
+    first_speed: float = 0.0
 
     @property
     def n_steps(self) -> int:
@@ -631,6 +706,8 @@ def process_trial(
     glitch_frames: int = 2,
     merge_gap_s: float = 0.15,
     main_fraction: float = 0.5,
+    min_reach_m: float = 0.0,
+    reversal_window_s: float = 0.1,
 ) -> Segment:
     """Raw trial -> the reach's :class:`Segment` (see the module docstring).
 
@@ -648,10 +725,15 @@ def process_trial(
         max_gap_s: longest untracked stretch interpolated [s].
         merge_gap_s: longest same-direction dip merged [s] (:func:`merge_episodes`).
         main_fraction: reach selection rule (:func:`select_reach`).
+        min_reach_m: shortest path a reach covers [m]; a recording whose
+            tracked point never covers it is near-static and rejected.
+        reversal_window_s: look before and after a turn back (:func:`split_reversals`) [s].
 
     Raises:
         KinematicsError: the trial has no usable reach (too few samples, long
-            gap, no movement, reach shorter than ``min_duration_s``, bad target).
+            gap, no movement, near-static, reach shorter than
+            ``min_duration_s``, bad target). The message names the time and
+            the rule.
     """
     key = trial.id.key
     if not (onset_speed >= offset_speed > 0):
@@ -670,16 +752,26 @@ def process_trial(
         nominal_dt = float(np.median(np.diff(t_raw)))
 
     p, n_frozen = reject_frozen(trial.position, frozen_frames)
+    frozen = np.isnan(p).any(axis=1) & np.isfinite(trial.position).all(axis=1)
     p, n_glitches = reject_glitches(p, glitch_jump_m, glitch_frames)
-    t, p, n_interp = fill_gaps(t_raw, p, max_gap_s, nominal_dt, key=key)
+    t, p, n_interp = fill_gaps(t_raw, p, max_gap_s, nominal_dt, key=key, frozen=frozen)
     tg, pg = resample(t, p, rate_hz)
     ps, vs, speed = smooth(pg, rate_hz, savgol_window_s, savgol_order, key=key)
 
+    travel = float(np.linalg.norm(ps.max(axis=0) - ps.min(axis=0)))
+    if travel < min_reach_m:
+        raise KinematicsError(
+            key,
+            f"near-static: the tracked point stays within {100 * travel:.1f} cm over the whole recording "
+            f"(t = {tg[0]:.3f} to {tg[-1]:.3f} s), less than min_reach_m = {100 * min_reach_m:g} cm",
+            time_s=float(tg[0]),
+        )
     found = find_episodes(ps, speed, onset_speed, offset_speed)
     if not found:
         raise KinematicsError(key, f"no movement: speed never reaches onset_speed = {onset_speed} m/s "
                                    f"(peak {float(speed.max()):.3f} m/s)")
-    kept = drop_twitches(found, rate_hz, min_duration_s)
+    found = split_reversals(found, ps, speed, rate_hz, reversal_window_s)
+    kept = drop_twitches(found, rate_hz, min_duration_s, min_reach_m)
     if not kept:
         longest = max(found, key=lambda e: e.stop - e.start)
         raise KinematicsError(
@@ -689,7 +781,15 @@ def process_trial(
             time_s=float(tg[longest.start]),
         )
     eps = merge_episodes(kept, ps, rate_hz, merge_gap_s)
-    i = select_reach(eps, main_fraction)
+    i = select_reach(eps, main_fraction, min_reach_m)
+    if i < 0:
+        longest = max(eps, key=lambda e: e.path_length)
+        raise KinematicsError(
+            key,
+            f"no reach covers min_reach_m = {100 * min_reach_m:g} cm (longest movement {100 * longest.path_length:.1f} cm "
+            f"at t = {tg[longest.start]:.3f} s)",
+            time_s=float(tg[longest.start]),
+        )
     e = eps[i]
     a, b = e.start, e.stop
     pos, vel = ps[a : b + 1].copy(), vs[a : b + 1].copy()
@@ -716,6 +816,7 @@ def process_trial(
         n_frozen=n_frozen,
         n_interpolated=n_interp,
         recording_duration_s=float(tg[-1] - tg[0]),
+        first_speed=float(speed[0]),
     )
 
 
@@ -736,6 +837,8 @@ class KinematicsParams:
     glitch_frames: int = 2
     merge_gap_s: float = 0.15
     main_fraction: float = 0.5
+    min_reach_m: float = 0.0
+    reversal_window_s: float = 0.1
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], task: str) -> "KinematicsParams":
@@ -774,6 +877,8 @@ class KinematicsParams:
                 glitch_frames=int(k["glitch_frames"]),
                 merge_gap_s=float(k["merge_gap_s"]),
                 main_fraction=float(k["main_fraction"]),
+                min_reach_m=float(k["min_reach_m"]),
+                reversal_window_s=float(k["reversal_window_s"]),
             )
         except KeyError as err:
             raise ConfigError(f"config: missing key {err.args[0]!r} for kinematics") from err

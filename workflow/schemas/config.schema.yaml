@@ -50,7 +50,7 @@ properties:
   kinematics:
     type: object
     additionalProperties: false
-    required: [rate_hz, glitch_jump_m, glitch_frames, frozen_frames, savgol_window_s, savgol_order, onset_speed, offset_speed, min_duration_s, merge_gap_s, main_fraction]
+    required: [rate_hz, glitch_jump_m, glitch_frames, frozen_frames, savgol_window_s, savgol_order, onset_speed, offset_speed, min_duration_s, merge_gap_s, main_fraction, min_reach_m, reversal_window_s]
     properties:
       rate_hz: {type: number, exclusiveMinimum: 0}
       glitch_jump_m: {type: number, exclusiveMinimum: 0}
@@ -63,6 +63,8 @@ properties:
       min_duration_s: {type: number, minimum: 0}
       merge_gap_s: {type: number, minimum: 0}
       main_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
+      min_reach_m: {type: number, minimum: 0}
+      reversal_window_s: {type: number, exclusiveMinimum: 0}
   split:
     type: object
     additionalProperties: false
