@@ -629,6 +629,14 @@ class Segment:
         recording_duration_s: duration of the cleaned, trimmed recording [s].
         first_speed: speed at the recording's first sample [m/s] (real
             recordings start mid-reach: most hold only the deceleration).
+        last_speed: speed at the recording's last sample [m/s].
+        after_stop_excursion: farthest the tracked point goes from where the
+            reach stopped, after the stop [m] (a retraction, a second motion).
+        after_stop_peak_speed: fastest speed after the stop [m/s].
+        peak_time_frac: time of the reach's peak speed, as a fraction of the
+            recording (0 = its first sample).
+        fastest_time_frac: time of the recording's fastest sample, as a
+            fraction of the recording.
     """
 
     t: np.ndarray
@@ -652,6 +660,11 @@ class Segment:
     n_interpolated: int
     recording_duration_s: float
     first_speed: float = 0.0
+    last_speed: float = 0.0
+    after_stop_excursion: float = 0.0
+    after_stop_peak_speed: float = 0.0
+    peak_time_frac: float = 0.0
+    fastest_time_frac: float = 0.0
 
     @property
     def n_steps(self) -> int:
@@ -817,6 +830,11 @@ def process_trial(
         n_interpolated=n_interp,
         recording_duration_s=float(tg[-1] - tg[0]),
         first_speed=float(speed[0]),
+        last_speed=float(speed[-1]),
+        after_stop_excursion=float(np.linalg.norm(ps[b:] - ps[b], axis=1).max()),
+        after_stop_peak_speed=float(speed[b:].max()),
+        peak_time_frac=float((a + int(np.argmax(speed[a : b + 1]))) / max(1, speed.size - 1)),
+        fastest_time_frac=float(int(np.argmax(speed)) / max(1, speed.size - 1)),
     )
 
 

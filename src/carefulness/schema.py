@@ -62,6 +62,21 @@ SUMMARY: Columns = (
     ("n_glitches", "i32"),
     ("n_frozen", "i32"),
     ("n_interpolated", "i32"),
+    # whole-trial features (carefulness.features.TRIAL_FEATURES not above)
+    ("recording_length_s", "f64"),
+    ("first_speed", "f64"),
+    ("mean_speed", "f64"),
+    ("peak_deceleration", "f64"),
+    ("z_excursion", "f64"),
+    ("straight_reach", "f64"),
+    ("path_chord", "f64"),
+    # how the recording is cut (carefulness.features.CUT_STATISTICS)
+    ("started_moving", "bool"),
+    ("peak_early", "bool"),
+    ("still_moving", "bool"),
+    ("moves_away", "bool"),
+    ("second_movement", "bool"),
+    ("fastest_late", "bool"),
 )
 
 #: ``results/predictions/<participant>.parquet`` and ``report/predictions.csv``:

@@ -16,6 +16,7 @@ import numpy as np
 import polars as pl
 
 from carefulness.errors import KinematicsError
+from carefulness.features import cut_statistics, trial_features
 from carefulness.io import mcap
 from carefulness.io.tables import concat_parquet, polars_schema, write_parquet
 from carefulness.kinematics import KinematicsParams, Segment
@@ -115,6 +116,8 @@ def summary_frame(trials_and_segments: Iterable[tuple[Trial, Segment]]) -> pl.Da
                 "n_glitches": s.n_glitches,
                 "n_frozen": s.n_frozen,
                 "n_interpolated": s.n_interpolated,
+                **{k: v for k, v in trial_features(s).items() if k not in ("duration_s", "peak_speed")},
+                **cut_statistics(s),
             }
         )
     if not rows:
