@@ -45,4 +45,5 @@ rule all:
         fig3=f"{RESULTS}/report/figures/fig3_pipeline.png",
         summary_md=f"{RESULTS}/report/summary.md",
         model_selection=f"{RESULTS}/report/model_selection.csv",
+        reality=f"{RESULTS}/report/reality.csv",
     default_target: True

@@ -26,6 +26,25 @@ rule fig2:
         "--out {params.stem:q} --table {output.table:q} --settings {params.settings} > {log:q} 2>&1"
 
 
+rule reality:
+    input:
+        summary=f"{RESULTS}/trial_summary.parquet",
+    output:
+        table=report(f"{RESULTS}/report/reality.csv", caption="../report/reality.rst", category="Tables"),
+        markdown=f"{RESULTS}/report/reality.md",
+    params:
+        code=CODE_VERSION,
+    conda:
+        ENV
+    log:
+        f"{RESULTS}/logs/reality.log",
+    benchmark:
+        f"{RESULTS}/benchmarks/reality.tsv"
+    shell:
+        "carefulness stage reality --summary {input.summary:q} -o {output.table:q} "
+        "--markdown {output.markdown:q} > {log:q} 2>&1"
+
+
 rule fig4:
     input:
         trials=f"{RESULTS}/train.parquet",
@@ -145,6 +164,7 @@ rule summary:
         fig2=f"{RESULTS}/report/fig2_duration_speed.csv",
         table1=f"{RESULTS}/report/table1.csv",
         outcomes=f"{RESULTS}/report/outcomes.csv",
+        reality=f"{RESULTS}/report/reality.csv",
         rejected=f"{RESULTS}/ingest/rejected.tsv",
         not_careful=f"{RESULTS}/models/not_careful.json",
         careful=f"{RESULTS}/models/careful.json",

@@ -195,6 +195,19 @@ def fig4(
     echo(f"{out}.png")
 
 
+@app.command("reality")
+def reality(
+    summary: Annotated[Path, typer.Option(help="The per-trial summary (results/trial_summary.parquet).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="The table to write (CSV).")],
+    markdown: Annotated[Path, typer.Option(help="The same table as Markdown.")],
+) -> None:
+    """The data beside real captures: cut statistics, condition medians and AUCs, threshold classifiers."""
+    from carefulness.pipeline.reports import reality as run
+
+    table = run(summary, output, markdown)
+    echo(f"{output}: {int(table['inside'].sum())} of {table.height} figures inside the real range")
+
+
 @app.command("report-classifiers")
 def report_classifiers(
     predictions: Annotated[list[Path], typer.Option(help="A participant's predictions (repeat for each).")],

@@ -30,11 +30,12 @@ from carefulness.io.tables import (
 )
 from carefulness.report import summary as summary_text
 from carefulness.report import tables
+from carefulness.report.reality import reality_markdown, reality_table
 from carefulness.schema import PREDICTIONS, SUMMARY, TRIAL_KEY, TRIALS, names
 from carefulness.split import TRAIN, split_expr
 from carefulness.trial import LABELS
 
-__all__ = ["classifier_report", "fig2", "fig4", "load_replays", "read_predictions", "robot_report", "summary"]
+__all__ = ["classifier_report", "fig2", "fig4", "load_replays", "read_predictions", "reality", "robot_report", "summary"]
 
 
 def fig2(summary_path: Path, cfg: dict[str, Any], out: Path, table: Path | None = None) -> None:
@@ -55,6 +56,15 @@ def fig4(trials: Path, summary_path: Path, models: Path, cfg: dict[str, Any], ou
     steps = read_parquet(trials, names(TRIALS)).with_columns(split_expr(cfg))
     steps = steps.filter((pl.col("split") == TRAIN) & pl.col("label").is_in(list(LABELS)))
     motion_figures.fig4(steps, fitted, out, synthetic)
+
+
+def reality(summary_path: Path, out_csv: Path, out_md: Path) -> pl.DataFrame:
+    """The data beside real captures (:mod:`carefulness.report.reality`) as CSV and Markdown."""
+    summ = read_parquet(summary_path, names(SUMMARY))
+    table = reality_table(summ)
+    write_csv(table, out_csv, float_precision=4)
+    write_text(out_md, reality_markdown(table, bool(summ["synthetic"].any()) if summ.height else False))
+    return table
 
 
 def load_replays(replay_dirs: list[Path]) -> dict[tuple[str, str, str, str], pl.DataFrame]:
@@ -157,4 +167,7 @@ def summary(results: Path, logs: str, out: Path) -> None:
         decisions=decisions,
         calibration=read_csv(rep / "calibration.csv"),
     )
+    reality_csv = rep / "reality.csv"
+    if reality_csv.is_file():
+        text += "\n" + reality_markdown(read_csv(reality_csv), synthetic)
     write_text(out, text)
