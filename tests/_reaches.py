@@ -77,6 +77,7 @@ def make_trial(
 ) -> Trial:
     return Trial(
         id=TrialId(participant, "red-cup", condition, trial),
+        label={"full": "careful", "empty": "not_careful"}.get(condition),
         t=t,
         position=position,
         orientation=None,

@@ -75,7 +75,7 @@ def w(tmp_path_factory):
         "notmcap": put(d, None, "not.mcap", b"this is not an mcap file"),
     }
     o = {k: d / "out" / f"{k}.mcap" for k in ("good", "empty", "trunc", "body", "missing", "loose", "partial",
-                                              "noident", "override", "json", "key")}
+                                              "noident", "override", "json", "key", "ful", "half")}
     cfg = ("--config", CONFIG)
     first = {
         "help": ("--help",),
@@ -86,7 +86,12 @@ def w(tmp_path_factory):
         "body": ("ingest", f["good"], "-o", o["body"], "--body", "nope", *cfg),
         "missing": ("ingest", f["missing"], "-o", o["missing"], *cfg),
         "json": ("ingest", f["good"], "-o", o["json"], "--settings", "{not json"),
-        "key": ("ingest", f["good"], "-o", o["key"], "--settings", '{"tasks": {"handover": {"body": "wrist"}}}'),
+        "key": ("ingest", f["good"], "-o", o["key"], "--settings",
+                '{"tasks": {"handover": {"body": "wrist"}}, "conditions": {"full": {"label": "careful", "fill": 0.9}}}'),
+        "ful": ("ingest", "loose.csv", "-o", o["ful"], "--participant", "p42", "--object", "mug",
+                "--condition", "ful", "--trial", "t7", *cfg),
+        "half": ("ingest", "loose.csv", "-o", o["half"], "--participant", "p42", "--object", "mug",
+                 "--condition", "half", "--trial", "t8", *cfg),
         # relative, shallow paths: outside the <participant>/<object>/<condition>/<trial> layout
         "loose": ("ingest", "loose.csv", "-o", o["loose"], "--participant", "p42", "--object", "mug",
                   "--condition", "empty", "--trial", "t7", *cfg),
@@ -200,6 +205,15 @@ def test_ingest_settings_missing_key_named(w) -> None:
     assert res.returncode != 0 and "Traceback" not in res.stderr
     assert len(res.stderr.splitlines()) == 1 and res.stderr.startswith("error: ")
     assert "ingest.max_gap_s" in res.stderr
+
+
+def test_unknown_condition_is_refused_and_half_is_unlabelled(w) -> None:
+    res = w["res"]["ful"]
+    assert res.returncode == 1 and "Traceback" not in res.stderr
+    assert res.stderr == ("error: unknown condition 'ful'; the known condition folders are empty, full, half "
+                          "(the conditions table of workflow/config.yaml)\n")
+    assert not w["out"]["ful"].exists()
+    assert ok(w["res"]["half"]).stdout.endswith("label none (unlabelled condition)\n")
 
 
 def test_identity_from_options_outside_layout(w) -> None:

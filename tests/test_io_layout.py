@@ -22,13 +22,18 @@ def make_logs(root: Path, rows: str, files: list[str]) -> Path:
 
 
 def test_identity_from_path() -> None:
-    assert identity_from_path("logs/p01/red-cup/full/1_right.csv") == TrialId("p01", "red-cup", "full", "1_right")
+    known = ("empty", "full", "half")
+    assert identity_from_path("logs/p01/red-cup/full/1_right.csv", conditions=known) == TrialId(
+        "p01", "red-cup", "full", "1_right")
+    # without a root, only a known condition folder makes the last four parts an identity
+    assert identity_from_path("logs/p01/red-cup/full/1_right.csv") is None
+    assert identity_from_path("some/deep/folder/take.csv", conditions=known) is None
     assert identity_from_path("/x/logs/p02/mug/empty/trial03.C3D", "/x/logs") == TrialId("p02", "mug", "empty", "trial03")
     assert identity_from_path("/x/logs/p02/mug/trial03.c3d", "/x/logs") is None  # too shallow
     assert identity_from_path("/y/p02/mug/empty/trial03.c3d", "/x/logs") is None  # not under the root
-    assert identity_from_path("logs/p01/red-cup/full/notes.md") is None
+    assert identity_from_path("logs/p01/red-cup/full/notes.md", conditions=known) is None
     assert identity_from_path("full/1.csv") is None
-    assert identity_from_path("logs/p01/.red-cup/full/1.csv") is None
+    assert identity_from_path("logs/p01/.red-cup/full/1.csv", conditions=known) is None
 
 
 def test_read_participants(tmp_path: Path) -> None:
@@ -99,3 +104,14 @@ def test_check_layout_missing_tsv(tmp_path: Path) -> None:
     (tmp_path / "logs").mkdir()
     (problem,) = check_layout(tmp_path / "logs")
     assert str(problem).startswith(f"{tmp_path / 'logs' / 'participants.tsv'}: missing participants.tsv")
+
+
+def test_check_layout_unknown_condition_folders(tmp_path: Path) -> None:
+    root = make_logs(tmp_path / "logs", "p01\thandover\tno\t\n",
+                     ["p01/red-cup/full/1.csv", "p01/red-cup/medium/1.csv", "p01/mug/half/1.csv"])
+    known = ("empty", "full", "half")
+    msgs = [str(e) for e in check_layout(root, conditions=known)]
+    assert msgs == [f"{root / 'p01' / 'red-cup' / 'medium'}: unknown condition folder 'medium'; the known ones are "
+                    "empty, full, half (add it to the conditions table of the config, with its label or null, or "
+                    "rename the folder)"]
+    assert check_layout(root) == []  # without the table, condition names are not judged

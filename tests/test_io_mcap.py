@@ -40,6 +40,7 @@ def make_trial(n: int = 200, orientation: bool = True, raw: bytes | None = None,
         quat[n // 4 : n // 4 + 7] = np.nan
     return Trial(
         id=TrialId("p03", "red_cup", "full", "7"),
+        label="careful",
         t=t,
         position=position,
         orientation=quat,
@@ -261,13 +262,18 @@ def test_inconsistent_pose_channel_detected(tmp_path: Path, monkeypatch: pytest.
 
 
 def test_inconsistent_metadata_detected(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    trial = make_trial(n=20)  # condition "full": label "careful"
+    trial = make_trial(n=20)
     real = Trial.metadata
-    with monkeypatch.context() as m:
-        m.setattr(Trial, "metadata", lambda self: {**real(self), "label": "not_careful"})
+    with monkeypatch.context() as m:  # a file claiming millimetres, though samples are always stored in metres
+        m.setattr(Trial, "metadata", lambda self: {**real(self), "length_unit": "mm"})
         mcap.write_trial(trial, tmp_path / "l.mcap")
-    with pytest.raises(McapFormatError, match="label"):
+    with pytest.raises(McapFormatError, match=r"metadata inconsistent in \['length_unit'\]"):
         mcap.read_trial(tmp_path / "l.mcap")
+    with monkeypatch.context() as m:  # a label that is neither careful nor not careful
+        m.setattr(Trial, "metadata", lambda self: {**real(self), "label": "sloppy"})
+        mcap.write_trial(trial, tmp_path / "s.mcap")
+    with pytest.raises(McapFormatError, match="unknown label 'sloppy'"):
+        mcap.read_trial(tmp_path / "s.mcap")
 
 
 def test_failed_write_keeps_previous_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:

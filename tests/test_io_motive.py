@@ -93,8 +93,9 @@ def test_fixture_untracked_marker_too_few_samples() -> None:
 
 
 def test_trial_fields_passed_through() -> None:
-    tr = read_trial(FIXTURE, body="Rigid Body 1", identity=ID, task="handover", synthetic=True)
+    tr = read_trial(FIXTURE, body="Rigid Body 1", identity=ID, task="handover", synthetic=True, label="careful")
     assert tr.id == ID and tr.task == "handover" and tr.synthetic and tr.label == "careful"
+    assert read_trial(FIXTURE, body="Rigid Body 1", identity=ID).label is None
 
 
 # --- synthetic exports ---------------------------------------------------------------

@@ -13,6 +13,17 @@ strict: false
 # Master seed for everything random (model initialisation, synthetic cohort).
 seed: 20201026
 
+# Condition folder names (logs/<participant>/<object>/<condition>/...): the
+# classifier label each carries and the cup's fill (fraction of its inner
+# height, for the simulated liquid). A condition with label null is known but
+# unlabelled: its trials are read and replayed, kept out of training and
+# scoring, and listed as unlabelled (the paper's own recordings have "half").
+# A folder name not in this table stops the workflow at start.
+conditions:
+  empty: {label: not_careful, fill: 0.0}
+  full: {label: careful, fill: 0.9}
+  half: {label: null, fill: 0.5}
+
 # Per task: which rigid body (Motive) or marker (C3D) is tracked, and the
 # target point that x is the distance to. target: "final" = the trial's own
 # final (offset) position (handovers), or [x, y, z] in metres in the capture

@@ -91,7 +91,6 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from carefulness.io.atomic import atomic_path
-from carefulness.trial import CONDITION_LABELS
 
 __all__ = [
     "RECORDING_NAMESPACE",
@@ -321,11 +320,10 @@ def _path_strips(pos: np.ndarray, lead: np.ndarray) -> tuple[list[np.ndarray], n
 
 def _info_markdown(
     trial_key: str, title: str | None, synthetic: bool, decisions: Mapping[str, Mapping[str, Any]],
-    n_steps: int, t_end: float, robot: RobotTrack | None,
+    n_steps: int, t_end: float, robot: RobotTrack | None, truth: str,
 ) -> str:
     parts = trial_key.strip("/").split("/")
     condition = parts[2] if len(parts) >= 3 else ""
-    truth = CONDITION_LABELS.get(condition, "none")
     lines = [f"# {title or trial_key}", ""]
     if synthetic:
         lines += [
@@ -559,7 +557,8 @@ def record_trial(
         rec.send_recording_name(title or trial_key)
 
         rec.log("/info", rr.TextDocument(
-            _info_markdown(trial_key, title, synthetic, decisions, steps.height, float(np.nanmax(t)), robot),
+            _info_markdown(trial_key, title, synthetic, decisions, steps.height, float(np.nanmax(t)), robot,
+                           truth=str(steps["label"][0]) if "label" in steps.columns and steps["label"][0] else "none"),
             media_type=rr.MediaType.MARKDOWN,
         ), static=True)
 

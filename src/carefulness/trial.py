@@ -16,12 +16,10 @@ from typing import Any
 
 import numpy as np
 
-#: Condition folder name -> classifier label (paper: empty cup = not careful,
-#: cup 90 % full of water = careful). Conditions absent here have no label.
-CONDITION_LABELS: dict[str, str] = {"empty": "not_careful", "full": "careful"}
+#: The two classifier labels, in the order of the models (empty cup = not careful,
+#: cup 90 % full of water = careful). Which condition folder carries which label
+#: is data: the ``conditions`` table of workflow/config.yaml (:mod:`carefulness.config`).
 LABELS: tuple[str, str] = ("not_careful", "careful")
-#: Condition folder names of the logs/ layout (``half`` has no label).
-CONDITIONS: tuple[str, ...] = ("empty", "full", "half")
 
 
 @dataclass(frozen=True)
@@ -37,11 +35,6 @@ class TrialId:
     def key(self) -> str:
         """``participant/object/condition/trial``: the trial's path stem under results/."""
         return f"{self.participant}/{self.object}/{self.condition}/{self.trial}"
-
-    @property
-    def label(self) -> str | None:
-        """Classifier label of the condition, or None (e.g. ``half``)."""
-        return CONDITION_LABELS.get(self.condition)
 
 
 @dataclass(eq=False)
@@ -65,6 +58,9 @@ class Trial:
         task: ``handover`` or ``pick-place`` (from logs/participants.tsv), or "".
         synthetic: True when the source is the bundled virtual cohort.
         meta: extra string facts from the source header (take name, ...).
+        label: the classifier label of the trial's condition (``careful``,
+            ``not_careful``), or None for a known but unlabelled condition
+            (``half``), from the config's conditions table.
     """
 
     id: TrialId
@@ -81,6 +77,7 @@ class Trial:
     task: str = ""
     synthetic: bool = False
     meta: dict[str, str] = field(default_factory=dict)
+    label: str | None = None
 
     def __post_init__(self) -> None:
         self.t = np.ascontiguousarray(self.t, dtype=np.float64)
@@ -96,10 +93,8 @@ class Trial:
             )
         if self.orientation is not None and self.orientation.shape != (n, 4):
             raise ValueError(f"Trial {self.id.key}: orientation shape {self.orientation.shape} != ({n}, 4)")
-
-    @property
-    def label(self) -> str | None:
-        return self.id.label
+        if self.label is not None and self.label not in LABELS:
+            raise ValueError(f"Trial {self.id.key}: label {self.label!r} is not one of {LABELS}")
 
     @property
     def n_samples(self) -> int:
@@ -164,4 +159,5 @@ class Trial:
             and self.task == other.task
             and self.synthetic == other.synthetic
             and self.meta == other.meta
+            and self.label == other.label
         )

@@ -49,7 +49,7 @@ def _read_participants():
     validate(table, "../schemas/participants.schema.yaml")
     from carefulness.io.layout import check_layout
 
-    problems = check_layout(LOGS)
+    problems = check_layout(LOGS, conditions=config["conditions"])
     if problems:
         raise WorkflowError("\n".join(str(p) for p in problems))
     return table.set_index("participant", drop=False).sort_index()

@@ -13,7 +13,7 @@ rule ingest:
         logs=LOGS,
         task=lambda w: task_of(w.participant),
         synthetic=lambda w: synthetic_flag(w.participant),
-        settings=settings("tasks", "ingest", "strict"),
+        settings=settings("conditions", "tasks", "ingest", "strict"),
     conda:
         ENV
     log:

@@ -3,7 +3,7 @@ title: carefulness workflow configuration
 description: workflow/config.yaml; every split, gain, rate and threshold lives here.
 type: object
 additionalProperties: false
-required: [logs, results, strict, seed, tasks, ingest, kinematics, split, models, classifier, robot]
+required: [logs, results, strict, seed, conditions, tasks, ingest, kinematics, split, models, classifier, robot]
 definitions:
   point2:
     type: array
@@ -31,6 +31,18 @@ properties:
   results: {type: string, minLength: 1, description: output folder}
   strict: {type: boolean}
   seed: {type: integer, minimum: 0}
+  conditions:
+    description: condition folder name -> its classifier label (null = known but unlabelled) and the cup's fill
+    type: object
+    minProperties: 1
+    propertyNames: {pattern: "^[^/\\\\.][^/\\\\]*$"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [label, fill]
+      properties:
+        label: {enum: [careful, not_careful, null]}
+        fill: {type: number, minimum: 0, maximum: 1}
   tasks:
     type: object
     additionalProperties: false

@@ -22,14 +22,15 @@ def ingest(
     body: Annotated[Optional[str], typer.Option(help="The tracked rigid body or marker (default: the config's, by task).")] = None,
     participant: Annotated[Optional[str], typer.Option(help="The participant, if the path does not follow the logs/ layout.")] = None,
     object: Annotated[Optional[str], typer.Option("--object", help="The object (cup) handled.")] = None,
-    condition: Annotated[Optional[str], typer.Option(help="The condition folder name (empty, full, half).")] = None,
+    condition: Annotated[Optional[str], typer.Option(help="The condition: a folder name of the config's conditions table (empty, full, half).")] = None,
     trial: Annotated[Optional[str], typer.Option(help="The trial's name.")] = None,
     task: Annotated[str, typer.Option(help="The task (handover or pick-place); picks the tracked body from the config.")] = "handover",
     config: ConfigOpt = None,
     settings: SettingsOpt = None,
 ) -> None:
     """Read one log file, validate it, and write it as an MCAP trial log."""
-    from carefulness.config import get
+    from carefulness.config import conditions, get
+    from carefulness.config import condition as condition_of
     from carefulness.errors import CarefulnessError
     from carefulness.io import mcap, read_trial
     from carefulness.io.layout import identity_from_path
@@ -37,7 +38,9 @@ def ingest(
     from carefulness.trial import TrialId
 
     cfg = load_config(config, settings)
-    ident = identity_from_path(file)
+    if condition is not None:
+        condition_of(cfg, condition)  # an unknown --condition is refused, naming the known ones
+    ident = identity_from_path(file, conditions=conditions(cfg))
     given = [participant, object, condition, trial]
     if any(v is not None for v in given):
         if ident is None and not all(v is not None for v in given):
@@ -52,9 +55,11 @@ def ingest(
                                "give --participant --object --condition --trial", path=file)
     if body is None:
         body = get(cfg, f"tasks.{task}.body")
-    tr = read_trial(file, body=body, identity=ident, task=task, **reader_limits(cfg))
+    label = condition_of(cfg, ident.condition).label
+    tr = read_trial(file, body=body, identity=ident, task=task, label=label, **reader_limits(cfg))
     mcap.write_trial(tr, output, raw=file.read_bytes(), raw_name=file.name)
-    echo(f"{output}: {tr.n_samples} samples at {tr.rate_hz:g} Hz, body {tr.body!r}, label {tr.label}")
+    echo(f"{output}: {tr.n_samples} samples at {tr.rate_hz:g} Hz, body {tr.body!r}, "
+         f"label {tr.label or 'none (unlabelled condition)'}")
 
 
 @app.command()

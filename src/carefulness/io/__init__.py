@@ -110,6 +110,7 @@ def read_trial(
     min_samples: int = 24,
     max_file_mb: float = 64,
     legacy_frame_column: str = "ticks",
+    label: str | None = None,
 ) -> Trial:
     """Read, convert and validate one trial's log.
 
@@ -127,6 +128,8 @@ def read_trial(
         max_gap_s: longest run of untracked frames between tracked ones [s].
         min_samples: fewest tracked samples that make a trial.
         max_file_mb: refuse larger files [MB = 10^6 bytes], checked before reading.
+        label: the classifier label of the trial's condition (from the
+            config's conditions table), or None for an unlabelled condition.
         legacy_frame_column: how a legacy ``frame,x,y,z`` file's first column
             is read: ``ticks`` (logger ticks; the tracked rows are consecutive
             samples; the paper's recordings) or ``capture`` (capture frames).
@@ -149,5 +152,5 @@ def read_trial(
         id=identity, t=s.t, position=s.position, orientation=s.orientation, frame=s.frame, rate_hz=s.rate_hz,
         body=s.body, source_format=s.source_format, source_path=path_str,
         source_sha256=digest.hexdigest(), length_unit=s.length_unit, task=task,
-        synthetic=synthetic, meta=dict(sorted(s.meta.items())),
+        synthetic=synthetic, meta=dict(sorted(s.meta.items())), label=label,
     )

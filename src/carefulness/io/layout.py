@@ -10,11 +10,12 @@ needs a row and every row a folder.
 from __future__ import annotations
 
 import os
+from collections.abc import Collection
 from pathlib import Path
 from typing import Any
 
 from carefulness.errors import LogFormatError
-from carefulness.trial import CONDITIONS, TrialId
+from carefulness.trial import TrialId
 
 PARTICIPANTS_TSV = "participants.tsv"
 #: Extensions of log files (case-insensitive).
@@ -29,13 +30,16 @@ def _is_data_file(p: Path) -> bool:
     return p.suffix.lower() in DATA_SUFFIXES and not p.name.startswith(".")
 
 
-def identity_from_path(path: str | Path, logs_root: str | Path | None = None) -> TrialId | None:
+def identity_from_path(
+    path: str | Path, logs_root: str | Path | None = None, conditions: Collection[str] = ()
+) -> TrialId | None:
     """The trial identity of a log file path, or None if it does not follow the layout.
 
     With ``logs_root`` the path must lie exactly 4 levels below it
     (``<participant>/<object>/<condition>/<trial>.<ext>``); without, the last
-    four components are used if the condition is one of
-    :data:`carefulness.trial.CONDITIONS`. The trial is the file stem (``1_right``,
+    four components are used if the condition level is one of ``conditions``
+    (the config's condition folder names), so a deep path elsewhere is not
+    mistaken for a trial identity. The trial is the file stem (``1_right``,
     ``trial03``). Hidden components and unknown extensions give None.
     """
     p = Path(path)
@@ -51,7 +55,7 @@ def identity_from_path(path: str | Path, logs_root: str | Path | None = None) ->
         # Without a root the last four parts are a guess: take it only when the
         # condition level is a real condition, so a deep path elsewhere is not
         # mistaken for a trial identity.
-        if len(p.parts) < 4 or parts[2] not in CONDITIONS:
+        if len(p.parts) < 4 or parts[2] not in conditions:
             return None
     participant, obj, condition, name = parts
     stem = Path(name).stem
@@ -156,12 +160,14 @@ def _misplaced(base: Path) -> list[Path]:
     return out
 
 
-def check_layout(logs_root: str | Path) -> list[LogFormatError]:
+def check_layout(logs_root: str | Path, conditions: Collection[str] | None = None) -> list[LogFormatError]:
     """Problems with a logs folder, as errors (empty list = fine).
 
     Reports: a missing or malformed participants.tsv; a participant folder
     with no row; a row with no folder; a participant with no log files; log
-    files not at ``<participant>/<object>/<condition>/<trial>.<ext>``.
+    files not at ``<participant>/<object>/<condition>/<trial>.<ext>``; with
+    ``conditions`` (the config's condition folder names), every condition
+    folder not among them.
     """
     root = Path(logs_root)
     tsv = root / PARTICIPANTS_TSV
@@ -188,6 +194,14 @@ def check_layout(logs_root: str | Path) -> list[LogFormatError]:
                 tsv, f"participant {r['participant']!r} has no log files at "
                 f"{r['participant']}/<object>/<condition>/<trial>.csv|c3d|txt", line=r["line"]))
     for name in sorted(folders & listed.keys()):
+        if conditions is not None:
+            for obj in _visible_dirs(root / name):
+                for cond in _visible_dirs(obj):
+                    if cond.name not in conditions:
+                        problems.append(LogFormatError(
+                            cond, f"unknown condition folder {cond.name!r}; the known ones are "
+                            f"{', '.join(sorted(conditions))} (add it to the conditions table of the config, "
+                            "with its label or null, or rename the folder)"))
         for f in _misplaced(root / name):
             problems.append(LogFormatError(
                 f, "log file not at <participant>/<object>/<condition>/<trial>.<ext>; it is not read"))

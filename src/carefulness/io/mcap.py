@@ -76,7 +76,7 @@ from mcap_protobuf.schema import build_file_descriptor_set
 
 from carefulness.errors import CarefulnessError, McapFormatError
 from carefulness.io.atomic import atomic_path
-from carefulness.trial import Trial, TrialId
+from carefulness.trial import LABELS, Trial, TrialId
 
 __all__ = [
     "FORMAT",
@@ -335,10 +335,13 @@ def _trial_from(meta: Mapping[str, str], samples: bytes, where: str) -> Trial:
             for k in ("body", "source_format", "source_path", "source_sha256", "task", "length_unit_source")
         }
         synthetic = {"true": True, "false": False}[meta["synthetic"]]
+        label = meta.get("label") or None
     except (KeyError, ValueError) as exc:
         raise McapFormatError(where, f"bad {TRIAL_METADATA} metadata: {exc!r}") from exc
     if kind not in ("quaternion_xyzw", "none"):
         raise McapFormatError(where, f"unknown orientation kind {kind!r}")
+    if label is not None and label not in LABELS:
+        raise McapFormatError(where, f"unknown label {label!r} in the {TRIAL_METADATA} metadata")
     width = 8 + 8 + 24 + (32 if kind != "none" else 0)
     if n < 0 or len(samples) != n * width:
         raise McapFormatError(where, f"{SAMPLES_ATTACHMENT} holds {len(samples)} bytes, expected {n} x {width}")
@@ -364,6 +367,7 @@ def _trial_from(meta: Mapping[str, str], samples: bytes, where: str) -> Trial:
         task=fields["task"],
         synthetic=synthetic,
         meta={k[len("meta.") :]: v for k, v in meta.items() if k.startswith("meta.")},
+        label=label,
     )
     # Keys present on both sides must agree (e.g. label vs condition, n_samples); keys only on one
     # side are tolerated so that files stay readable when Trial.metadata() gains or drops a fact.

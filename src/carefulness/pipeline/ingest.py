@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from carefulness.config import get
+from carefulness.config import conditions, get
 from carefulness.errors import LogFormatError, StageError
 from carefulness.io import mcap, read_trial
 from carefulness.io.layout import discover_trials, identity_from_path, read_participants
@@ -72,6 +72,7 @@ def ingest_participant(
     body = get(cfg, f"tasks.{task}.body")
     strict = bool(cfg.get("strict", False))
     limits = reader_limits(cfg)
+    known = conditions(cfg)
     rows: list[ManifestRow] = []
     for path in files:
         rel = path.relative_to(logs_root).as_posix()
@@ -82,8 +83,14 @@ def ingest_participant(
                                strict=strict))
             continue
         base = ManifestRow(ident.participant, ident.object, ident.condition, ident.trial, rel, "ingest", "accepted")
+        if ident.condition not in known:
+            err = LogFormatError(path, f"unknown condition folder {ident.condition!r}; the known ones are "
+                                       f"{', '.join(sorted(known))} (the conditions table of the config)")
+            rows.append(reject(base, str(err), strict=strict))
+            continue
         try:
-            trial = read_trial(path, body=body, identity=ident, task=task, synthetic=synthetic, **limits)
+            trial = read_trial(path, body=body, identity=ident, task=task, synthetic=synthetic,
+                               label=known[ident.condition].label, **limits)
         except LogFormatError as err:
             rows.append(reject(base, str(err), strict=strict))
             continue

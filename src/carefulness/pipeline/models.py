@@ -23,11 +23,11 @@ from carefulness.ds import SEDS, select_n_components_bic
 from carefulness.errors import StageError
 from carefulness.io.modelfile import save_model
 from carefulness.io.tables import concat_parquet, read_parquet, write_csv, write_parquet
-from carefulness.pipeline.replay import build_classifiers, trial_arrays
+from carefulness.pipeline.replay import build_classifiers, trial_arrays, trial_labels
 from carefulness.progress import progress
 from carefulness.schema import TRIAL_KEY, TRIALS, names
 from carefulness.split import TRAIN, split_expr
-from carefulness.trial import CONDITION_LABELS, LABELS
+from carefulness.trial import LABELS
 
 __all__ = ["classifier_sweep", "fit_models", "model_selection", "train_set"]
 
@@ -160,8 +160,9 @@ def classifier_sweep(models_dir: Path, train: Path, cfg: dict[str, Any], out: Pa
     config's values; it never looks at the test set.
     """
     models = build_classifiers(models_dir, train, cfg)["models"]
-    xs, xds, ts, ids = trial_arrays(read_parquet(train, names(TRIALS)))
-    y = np.array([LABELS.index(CONDITION_LABELS[i[2]]) for i in ids])
+    tr = read_parquet(train, names(TRIALS))
+    xs, xds, ts, ids = trial_arrays(tr)
+    y = np.array([LABELS.index(lab) for lab in trial_labels(tr, ids)])
     dt = float(get(cfg, "classifier.dt"))
     rows = []
     eps0 = float(get(cfg, "classifier.eps"))

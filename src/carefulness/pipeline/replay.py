@@ -19,9 +19,9 @@ from carefulness.io.modelfile import load_model
 from carefulness.io.tables import polars_schema, read_parquet, require_columns, write_parquet
 from carefulness.schema import PREDICTIONS, TRIAL_KEY, TRIALS, names
 from carefulness.split import split_of
-from carefulness.trial import CONDITION_LABELS, LABELS
+from carefulness.trial import LABELS
 
-__all__ = ["CLASSIFIERS", "build_classifiers", "replay_participant", "trial_arrays"]
+__all__ = ["CLASSIFIERS", "build_classifiers", "replay_participant", "trial_arrays", "trial_labels"]
 
 #: The classifiers of the report, in the order of the prediction rows.
 CLASSIFIERS = ("paper", "llr", "baseline")
@@ -42,6 +42,13 @@ def trial_arrays(df: pl.DataFrame) -> TrialArrays:
     return xs, xds, ts, ids
 
 
+def trial_labels(df: pl.DataFrame, ids: list[tuple[str, str, str, str]]) -> list[str | None]:
+    """The label of each trial in ``ids`` (order kept), from the step table's ``label`` column."""
+    first = df.group_by(list(TRIAL_KEY)).agg(pl.col("label").first())
+    by_key = {tuple(r[:4]): r[4] for r in first.iter_rows()}
+    return [by_key[i] for i in ids]
+
+
 def build_classifiers(models_dir: Path, train: Path, cfg: dict[str, Any]) -> dict[str, Any]:
     """The three classifiers of the report, built from the fitted models and the config.
 
@@ -59,7 +66,7 @@ def build_classifiers(models_dir: Path, train: Path, cfg: dict[str, Any]) -> dic
     )
     tr = read_parquet(train, names(TRIALS))
     xs, xds, ts, ids = trial_arrays(tr)
-    y = [CONDITION_LABELS[i[2]] for i in ids]
+    y = trial_labels(tr, ids)
     baseline = PrefixFeatureBaseline(C=float(get(cfg, "classifier.baseline_C")), dt=dt).fit(xs, xds, y, times=ts)
     return {"paper": paper, "llr": llr, "baseline": baseline, "models": models}
 
@@ -96,6 +103,7 @@ def replay_participant(
             n = g.height
             p, o, c, t = ident
             task = g["task"][0]
+            label = g["label"][0]
             r_paper, r_llr, r_base = (res[k].trial(i) for k in CLASSIFIERS)
             table = g.select(
                 *TRIAL_KEY, "label", "task", "synthetic",
@@ -123,8 +131,8 @@ def replay_participant(
                         "trial": t,
                         "task": task,
                         "synthetic": bool(g["synthetic"][0]),
-                        "split": split_of(p, o, task, cfg),
-                        "true_label": CONDITION_LABELS.get(c),
+                        "split": split_of(p, o, task, label, cfg),
+                        "true_label": label,
                         "classifier": name,
                         "predicted_label": r.final_label_name,
                         "decision_step": int(r.decision_step),

@@ -16,13 +16,13 @@ from typing import Any
 import numpy as np
 import polars as pl
 
-from carefulness.config import get
+from carefulness.config import conditions, get
 from carefulness.errors import StageError
 from carefulness.io.tables import read_parquet, write_parquet
 from carefulness.progress import progress
 from carefulness.record import RobotTrack, record_trial
 from carefulness.robot.modes import modes_from_config
-from carefulness.robot.pick_place import FILL_LEVELS, simulate_pick_place
+from carefulness.robot.pick_place import simulate_pick_place
 from carefulness.robot.scene import SHELF_TOP_Z, TABLE_TOP_Z
 from carefulness.robot.trajectory import TaskParams
 from carefulness.schema import PREDICTIONS, ROBOT_OUTCOME_FIELDS, names
@@ -77,6 +77,7 @@ def robot_participant(
     task_params = TaskParams.from_config(get(cfg, "robot"))
     place = tuple(float(v) for v in get(cfg, "robot.place")) + (SHELF_TOP_Z,)
     record_every = int(get(cfg, "robot.record_every"))
+    fills = {name: c.fill for name, c in conditions(cfg).items()}
     rrd_dir.mkdir(parents=True, exist_ok=True)
     rows = []
     files = sorted(replay_dir.glob("*/*/*.parquet"))
@@ -88,11 +89,10 @@ def robot_participant(
             decided = decisions.get(chooser, {}).get("label")
             # A tie (no label) is handled carefully: the safe default for a robot.
             mode = "not_careful" if decided == "not_careful" else "careful"
-            fill = c if c in FILL_LEVELS else "empty"
             task = str(steps["task"][0])
             final_xy = np.array([steps["px"][-1], steps["py"][-1]])
             cup = cup_position(final_xy, task, cfg)
-            res = simulate_pick_place(modes[mode], FILL_LEVELS[fill], cup, place, task_params=task_params,
+            res = simulate_pick_place(modes[mode], fills[c], cup, place, task_params=task_params,
                                       record_every=record_every, with_track=True)
             t_end = float(steps["t"][-1])
             record_trial(

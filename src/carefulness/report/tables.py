@@ -14,7 +14,7 @@ import numpy as np
 import polars as pl
 
 from carefulness.belief import BatchResult, anticipation_curve, brier_score, reliability_table
-from carefulness.trial import CONDITION_LABELS, LABELS
+from carefulness.trial import LABELS
 
 CLASSIFIER_NAMES = {
     "paper": "paper Eq. 3 (belief adaptation)",
@@ -136,7 +136,9 @@ def anticipation(replays: dict[tuple[str, str, str, str], pl.DataFrame], pred: p
                 final_label=lab[np.arange(len(keys)), lens - 1].astype(np.int64),
                 final_proba=np.zeros((len(keys), 2)), decision_step=zeros.astype(np.int64), decision_time=zeros,
             )
-        truth = [CONDITION_LABELS[k[2]] for k in keys]
+        label_of = {(r["participant"], r["object"], r["condition"], r["trial"]): r["true_label"]
+                    for r in pp.iter_rows(named=True)}
+        truth = [label_of[k] for k in keys]
         curve = anticipation_curve(results, truth, step_s=step_s)
         for row in curve.rows():
             out.append({"split": split, "n_trials": len(keys), **row})
