@@ -11,7 +11,8 @@ Ranges:
 
 * shares of recordings: the Wilson 95 % interval of the real count out of 77;
 * medians: a factor ``exp(+-0.2)`` around the real median (about its 95 %
-  interval with some 38 trials per condition and a log-s.d. of 0.45);
+  interval with some 38 trials per condition and a log-s.d. of 0.45), and
+  ``exp(+-0.02)`` for the path-to-chord ratio (reported to two decimals);
 * AUCs and balanced accuracies: +-0.10 around the real value (with 77 trials
   and 4 folds every such figure carries about +-0.10 at 95 %).
 
@@ -59,6 +60,7 @@ class RealCondition:
     full: float
     auc_pooled: float
     auc_within: float
+    band: float = 0.2  # log-ratio half-width of the range around a real median
 
 
 #: Real medians and AUCs per whole-trial feature (columns of trial_summary.parquet).
@@ -71,13 +73,13 @@ REAL_CONDITIONS: dict[str, RealCondition] = {
     "peak_deceleration": RealCondition("peak deceleration", "m/s^2", 1.0, 1.23, 0.89, 0.33, 0.28),
     "z_excursion": RealCondition("vertical (z) excursion", "cm", 100.0, 6.3, 9.5, 0.67, 0.70),
     "straight_reach": RealCondition("straight-line reach", "cm", 100.0, 12.6, 10.1, 0.46, 0.51),
-    "path_chord": RealCondition("path length / chord", "", 1.0, 1.02, 1.02, 0.46, 0.47),
+    # a ratio near 1 is reported to two decimals: the range is 1.00 to 1.04
+    "path_chord": RealCondition("path length / chord", "", 1.0, 1.02, 1.02, 0.46, 0.47, band=0.02),
 }
 
 #: Real leave-one-participant-out balanced accuracies of the threshold classifiers.
 REAL_THRESHOLDS: dict[str, float] = {"recording_length_s": 0.65, "peak_speed": 0.63}
 
-_MEDIAN_BAND = 0.2  # log-ratio half-width around a real median
 _SCORE_BAND = 0.10  # half-width around a real AUC or balanced accuracy
 
 
@@ -169,7 +171,7 @@ def reality_table(summary: pl.DataFrame) -> pl.DataFrame:
             sel = v[full == is_full]
             ours = float(np.median(sel)) if sel.size else math.nan
             rows.append(_row("median", f"{rc.label}, {cond}", rc.unit, real, ours,
-                             real * math.exp(-_MEDIAN_BAND), real * math.exp(_MEDIAN_BAND), int(sel.size)))
+                             real * math.exp(-rc.band), real * math.exp(rc.band), int(sel.size)))
         for how, real, g in (("pooled", rc.auc_pooled, None), ("within participant", rc.auc_within, groups)):
             ours = auc(v, full, g) if n else math.nan
             rows.append(_row("auc", f"{rc.label}, AUC {how}", "", real, ours, real - _SCORE_BAND,
