@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 
 from carefulness.errors import KinematicsError
 from carefulness.kinematics import (
+    causal_stream,
     KinematicsParams,
     distance_to_target,
     fill_gaps,
@@ -533,3 +534,78 @@ def test_properties(case, target):
     for name in ("t", "position", "velocity", "speed", "x", "xdot"):
         assert getattr(seg, name).tobytes() == getattr(again, name).tobytes()
     assert seg.onset_index == again.onset_index and seg.offset_index == again.offset_index
+
+
+# --------------------------------------------------------------------------
+# the causal stream
+# --------------------------------------------------------------------------
+
+STREAM = dict(window_s=0.1, order=2, onset_speed=0.05, offset_speed=0.03, min_duration_s=0.2, min_reach_m=0.02,
+              glitch_jump_m=0.05, glitch_frames=2, max_gap_s=0.25, reversal_window_s=0.1)
+
+
+def test_stream_of_a_clean_reach_tracks_it_and_stops_where_it_stops():
+    tr, p, v = recording([ONE], 4.0, noise=1e-4)
+    st_ = causal_stream(tr, p[-1], **STREAM)
+    on, off = ONE.onset_offset(0.05, 0.03)
+    assert st_.stop_reason == "stop" and abs(st_.onset_index - idx_of(on)) <= 3
+    assert -1 <= st_.stop_index - idx_of(off) <= 4  # causal: announced at the offset, or just after
+    k = slice(st_.onset_index, st_.stop_index + 1)
+    assert float(np.max(np.abs(st_.position[k] - p[k]))) < 1e-3
+    assert float(np.sqrt(np.mean((st_.velocity[k] - v[k]) ** 2))) < 0.02  # m/s, RMS
+    assert st_.active[k].all() and not st_.active[: st_.onset_index].any() and st_.lag_s == 0.0
+    assert st_.x[-1] < 0.005 and (st_.xdot[k][5:-5] < 0).all()
+
+
+def test_stream_stops_at_a_turn_without_a_stop():
+    approach = Reach(t0=0.5, T=0.8, delta=(0.25, 0.05, 0.04))
+    back = Reach(t0=1.2, T=0.6, delta=(-0.1, 0.2, -0.03))
+    tr, p, v = recording([approach, back], 2.5)
+    st_ = causal_stream(tr, p[-1], **STREAM)
+    speed = np.linalg.norm(v, axis=1)
+    turn = int(np.argmin(speed[int(1.1 * RATE):int(1.4 * RATE)])) + int(1.1 * RATE)
+    assert st_.stop_reason == "turn" and turn <= st_.stop_index <= turn + 12 + 3
+
+
+def test_stream_gates_glitches_and_frozen_samples():
+    tr, p, v = recording([ONE], 4.0, noise=1e-4)
+    pos = tr.position.copy()
+    g = int(1.8 * RATE)
+    pos[g] += np.array([0.15, 0.0, 0.0])  # a single-frame 15 cm glitch
+    pos[g + 20 : g + 30] = pos[g + 19]  # ten frozen samples
+    st_ = causal_stream(make_trial(tr.t, pos), p[-1], **STREAM)
+    assert not st_.measured[g] and not st_.measured[g + 20 : g + 30].any()
+    k = slice(st_.onset_index, st_.stop_index + 1)
+    assert float(np.max(np.abs(st_.position[k] - p[k]))) < 0.01  # extrapolated through, within 1 cm
+
+
+def test_stream_of_a_recording_that_starts_mid_reach():
+    approach = Reach(t0=-0.3, T=0.7, delta=(0.25, 0.0, 0.03))
+    tr, p, v = recording([approach], 1.2)
+    st_ = causal_stream(tr, p[-1], **STREAM)
+    assert st_.onset_index == 1 and st_.stop_reason == "stop" and st_.t[0] == 0.0
+
+
+@given(seed=st.integers(0, 2**16), cut=st.floats(0.05, 0.95), n_glitch=st.integers(0, 3))
+@settings(max_examples=40, deadline=None)
+def test_stream_is_causal(seed: int, cut: float, n_glitch: int):
+    """Changing every sample after step m changes no output at or before m."""
+    rng = np.random.default_rng(seed)
+    approach = Reach(t0=float(rng.uniform(-0.3, 0.5)), T=float(rng.uniform(0.5, 1.0)),
+                     delta=tuple(rng.uniform(-0.3, 0.3, 3)))
+    tr, p, _ = recording([approach], 2.0, seed=seed)
+    pos = tr.position.copy()
+    for _ in range(n_glitch):
+        pos[int(rng.integers(5, pos.shape[0] - 5))] += rng.normal(0, 0.1, 3)
+    a = causal_stream(make_trial(tr.t, pos), p[-1], **STREAM)
+    m = int(cut * (pos.shape[0] - 1))
+    other = pos.copy()
+    other[m + 1 :] = rng.normal(0.0, 0.5, other[m + 1 :].shape)  # anything at all after m
+    b = causal_stream(make_trial(tr.t, other), p[-1], **STREAM)
+    upto = min(m, a.stop_index, b.stop_index) + 1
+    for field in ("t", "position", "velocity", "speed", "x", "xdot", "measured", "active"):
+        np.testing.assert_array_equal(getattr(a, field)[:upto], getattr(b, field)[:upto], err_msg=field)
+    if a.stop_index <= m:  # announced before the change: the same stop
+        assert (b.stop_index, b.stop_reason) == (a.stop_index, a.stop_reason)
+    if a.onset_index <= m:
+        assert b.onset_index == a.onset_index

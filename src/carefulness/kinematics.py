@@ -57,6 +57,8 @@ __all__ = [
     "select_reach",
     "distance_to_target",
     "process_trial",
+    "Stream",
+    "causal_stream",
 ]
 
 #: Target spec: ``"final"`` (the reach's own offset position) or a point [m].
@@ -908,3 +910,210 @@ class KinematicsParams:
     def process(self, trial: Trial) -> Segment:
         """``process_trial(trial, **self.as_kwargs())``."""
         return process_trial(trial, **self.as_kwargs())
+
+
+# --------------------------------------------------------------------------
+# 7. the causal stream: what a robot watching the motion knows at each step
+# --------------------------------------------------------------------------
+
+
+@dataclass(eq=False)
+class Stream:
+    """A recording processed causally: every output at step k uses only samples up to k.
+
+    One row per capture sample from the recording's first sample to the
+    causal stop (inclusive). Arrays (length M):
+        t: time since the recording's first sample [s] (capture clock).
+        position: the causal estimate of the tracked point [m], (M, 3), capture frame.
+        velocity: its causal derivative [m/s], (M, 3), capture frame.
+        speed: ``|velocity|`` [m/s].
+        x: distance to ``target`` [m].
+        xdot: d x / dt [m/s], negative while approaching.
+        measured: True where the sample was a fresh, accepted measurement
+            (False: untracked, frozen or gated as a glitch; the estimate is
+            extrapolated from the last fit).
+        active: True from the causal onset to the causal stop, the steps a
+            classifier updates on.
+
+    Scalars:
+        onset_index: first step whose speed reaches ``onset_speed`` (0 when
+            the recording starts moving, after the first estimate), or -1.
+        stop_index: the step the main stop is detected at (the last row).
+        stop_reason: ``stop`` (speed under ``offset_speed``), ``turn`` (the
+            motion turned back without stopping) or ``end`` (the recording
+            ended first).
+        target: the target point [m], (3,), known before the motion.
+        lag_s: the estimator's delay for a steady motion (0: unbiased for
+            motion quadratic within the window; see :func:`causal_stream`).
+    """
+
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    speed: np.ndarray
+    x: np.ndarray
+    xdot: np.ndarray
+    measured: np.ndarray
+    active: np.ndarray
+    onset_index: int
+    stop_index: int
+    stop_reason: str
+    target: np.ndarray
+    lag_s: float
+
+    @property
+    def n_steps(self) -> int:
+        return int(self.t.size)
+
+
+def _local_poly(tt: np.ndarray, pp: np.ndarray, order: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Least-squares polynomial in ``tt`` (times relative to the newest sample): (coef0, coef1, coef2) per axis."""
+    q = min(order, tt.size - 1)
+    A = np.vander(tt, q + 1, increasing=True)
+    coef, *_ = np.linalg.lstsq(A, pp, rcond=None)
+    zero = np.zeros(3)
+    return coef[0], (coef[1] if q >= 1 else zero), (coef[2] if q >= 2 else zero)
+
+
+def causal_stream(
+    trial: Trial,
+    target: np.ndarray,
+    *,
+    window_s: float,
+    order: int,
+    onset_speed: float,
+    offset_speed: float,
+    min_duration_s: float,
+    min_reach_m: float,
+    glitch_jump_m: float,
+    glitch_frames: int,
+    max_gap_s: float,
+    reversal_window_s: float,
+) -> Stream:
+    """The recording as a robot watching it would know it: causal at every step.
+
+    At each capture sample ``k``:
+
+    1. *gate*: the sample is a measurement when it is tracked, not an exact
+       repeat of the previous raw sample (frozen marker output), and within
+       ``glitch_jump_m`` [m] of the position predicted from the samples before
+       it; more than ``glitch_frames`` gated samples in a row that agree with
+       each other are the marker's true place (re-acquisition), accepted;
+    2. *estimate*: a least-squares polynomial of ``order`` over the accepted
+       samples of the last ``window_s`` [s], evaluated at ``t_k``: position and
+       velocity; where ``k`` is no measurement the last fit is extrapolated (at
+       most ``max_gap_s``; longer, the estimate holds still). A one-sided fit
+       evaluated at its newest sample is unbiased for motion of that order
+       within the window, so ``lag_s`` is 0; the price is noise (a centred
+       fit of the same window averages twice as many samples about the point);
+    3. *onset*: the first step with speed >= ``onset_speed``;
+    4. *stop*: after onset, the first step with speed < ``offset_speed`` once
+       the movement has lasted ``min_duration_s`` or covered ``min_reach_m``
+       (earlier, it was a twitch: onset is looked for again); or the step at
+       which the path over the last ``reversal_window_s`` turns more than 90
+       degrees from the path over the ``reversal_window_s`` before (a
+       retraction straight after the handover); or the recording's end.
+
+    ``target`` [m] is a point known before the motion (a meeting point, the
+    mean end point of the participant's other trials, the place location):
+    ``x = |p - target|``, ``xdot = (p - target) . v / x``.
+
+    Raises:
+        KinematicsError: no tracked sample, or bad settings.
+    """
+    key = trial.id.key
+    if not (onset_speed >= offset_speed > 0) or window_s <= 0 or order < 1:
+        raise KinematicsError(key, "causal stream: need onset_speed >= offset_speed > 0, window_s > 0, order >= 1")
+    tgt = np.asarray(target, float).reshape(3)
+    t_all = trial.t - trial.t[0]
+    raw = trial.position
+    n = t_all.size
+    if not np.isfinite(raw).all(axis=1).any():
+        raise KinematicsError(key, "causal stream: no tracked sample")
+    pos = np.zeros((n, 3))
+    vel = np.zeros((n, 3))
+    measured = np.zeros(n, bool)
+    hist_t: list[float] = []  # the accepted samples of the last window_s: times [s] and positions [m]
+    hist_p: list[np.ndarray] = []
+    suspects: list[int] = []  # consecutive gated samples
+    fit: tuple[float, np.ndarray, np.ndarray, np.ndarray] | None = None  # (t of the fit, c0, c1, c2)
+    prev_raw = np.full(3, np.nan)
+
+    def predict(tk: float) -> tuple[np.ndarray, np.ndarray]:
+        assert fit is not None
+        t0, c0, c1, c2 = fit
+        h = min(tk - t0, max_gap_s)
+        return c0 + c1 * h + c2 * h * h, c1 + 2 * c2 * h
+
+    for k in range(n):
+        tk = float(t_all[k])
+        p = raw[k]
+        tracked = bool(np.isfinite(p).all())
+        fresh = tracked and not bool(np.all(p == prev_raw))
+        if tracked:
+            prev_raw = p.copy()
+        reanchored = False
+        if fresh and fit is not None:
+            pred, _ = predict(tk)
+            if float(np.linalg.norm(p - pred)) > glitch_jump_m:
+                suspects.append(k)
+                agree = all(float(np.linalg.norm(raw[j] - p)) <= glitch_jump_m for j in suspects)
+                if len(suspects) > glitch_frames and agree:  # not a glitch: the marker is really there
+                    hist_t = [float(t_all[j]) for j in suspects]
+                    hist_p = [raw[j].copy() for j in suspects]
+                    suspects, reanchored = [], True
+                else:
+                    fresh = False
+            else:
+                suspects = []
+        if fresh:
+            if not reanchored:
+                hist_t.append(tk)
+                hist_p.append(p.copy())
+            while hist_t and tk - hist_t[0] > window_s + 1e-9:
+                hist_t.pop(0)
+                hist_p.pop(0)
+            c0, c1, c2 = _local_poly(np.asarray(hist_t) - tk, np.asarray(hist_p), order)
+            fit = (tk, c0, c1, c2)
+            measured[k] = True
+        if fit is None:  # nothing tracked yet: hold the first tracked sample still
+            pos[k], vel[k] = raw[np.isfinite(raw).all(axis=1)][0], 0.0
+            continue
+        pos[k], vel[k] = predict(tk)
+    speed = np.sqrt(np.einsum("ij,ij->i", vel, vel))
+    # onset and stop, causally
+    w = max(1, int(round(reversal_window_s * float(trial.rate_hz or 120.0))))
+    first_fit = int(np.argmax(measured))
+    onset, stop, reason = -1, n - 1, "end"
+    for k in range(first_fit + 1, n):
+        if onset < 0:
+            if speed[k] >= onset_speed:
+                onset = k
+            continue
+        moved = float(np.linalg.norm(pos[k] - pos[onset]))
+        if speed[k] < offset_speed:
+            lasted = float(t_all[k] - t_all[onset])
+            started_moving = onset == first_fit + 1  # the movement the recording starts in: the approach
+            if moved >= min_reach_m and (lasted >= min_duration_s - 1e-9 or started_moving):
+                stop, reason = k, "stop"
+                break
+            onset = -1  # a twitch: look for the onset again
+            continue
+        if k - 2 * w >= onset:
+            u = pos[k - w] - pos[k - 2 * w]
+            v = pos[k] - pos[k - w]
+            if float(np.dot(u, v)) < 0.0 and min(np.linalg.norm(u), np.linalg.norm(v)) > 1e-3:
+                stop, reason = k, "turn"
+                break
+    rows = slice(0, stop + 1)
+    d = pos[rows] - tgt
+    x = np.sqrt(np.einsum("ij,ij->i", d, d))
+    xdot = np.divide(np.einsum("ij,ij->i", d, vel[rows]), x, out=-speed[rows].copy(), where=x > 1e-12)
+    active = np.zeros(stop + 1, bool)
+    if onset >= 0:
+        active[onset : stop + 1] = True
+    return Stream(
+        t=t_all[rows].copy(), position=pos[rows].copy(), velocity=vel[rows].copy(), speed=speed[rows].copy(),
+        x=x, xdot=xdot, measured=measured[rows].copy(), active=active, onset_index=onset, stop_index=stop,
+        stop_reason=reason, target=tgt, lag_s=0.0,
+    )
