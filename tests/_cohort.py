@@ -60,6 +60,7 @@ def run_stages(base: Path, cfg: dict[str, Any]) -> dict[str, Any]:
         out["kin"][p] = kinematics_participant(
             res / "ingest" / f"{p}.tsv", cfg, res / "kinematics" / f"{p}.parquet",
             res / "kinematics" / f"{p}.summary.parquet", res / "kinematics" / f"{p}.tsv",
+            res / "kinematics" / f"{p}.stream.parquet",
         )
     out["collect"] = collect(
         [res / "kinematics" / f"{p}.parquet" for p in PARTICIPANTS],

@@ -439,7 +439,8 @@ def test_from_config():
     assert KinematicsParams.from_config(cfg, "handover") == PARAMS
     pp = KinematicsParams.from_config(cfg, "pick-place")
     assert pp.target == (0.45, 0.0, 0.78)
-    assert replace(pp, target="final") == PARAMS
+    assert pp.online_target == (0.45, 0.0, 0.78)
+    assert replace(pp, target="final", online_target="participant") == PARAMS
     with pytest.raises(ValueError, match="unknown task"):
         KinematicsParams.from_config(cfg, "juggling")
     assert (PARAMS.min_reach_m, PARAMS.reversal_window_s) == (0.02, 0.1)

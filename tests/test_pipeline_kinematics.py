@@ -176,3 +176,22 @@ def test_kinematics_all_rejected_writes_empty_tables(tmp_path: Path, cfg) -> Non
                      tmp_path / "t.parquet", tmp_path / "ts.parquet", tmp_path / "r.tsv")
     assert (n, bad) == (0, 1)
 
+
+
+def test_streams_towards_the_participants_other_end_points(run, cfg) -> None:
+    """The causal streams: one per accepted trial, towards a target known before the motion."""
+    res = run["res"]
+    for p in PARTICIPANTS:
+        steps = pl.read_parquet(res / "kinematics" / f"{p}.parquet")
+        streams = pl.read_parquet(res / "kinematics" / f"{p}.stream.parquet")
+        keys = lambda df: set(df.select("participant", "object", "condition", "trial").unique().iter_rows())  # noqa: E731
+        assert keys(streams) == keys(steps)
+        last = streams.group_by("participant", "object", "condition", "trial").agg(
+            pl.col("active").any(), pl.col("stop_reason").first(), pl.col("target_source").first())
+        assert last["active"].all()
+        if p == "p07":  # pick and place: the place location
+            assert set(last["target_source"]) == {"fixed point from the config"}
+        else:
+            n = last.height
+            assert set(last["target_source"]) == {f"mean end point of the participant's {n - 1} other trials"}
+        assert set(last["stop_reason"]) <= {"stop", "turn", "end"}

@@ -25,16 +25,23 @@ conditions:
   half: {label: null, fill: 0.5}
 
 # Per task: which rigid body (Motive) or marker (C3D) is tracked, and the
-# target point that x is the distance to. target: "final" = the trial's own
-# final (offset) position (handovers), or [x, y, z] in metres in the capture
-# frame (pick and place: the place location).
+# target point that x is the distance to. target (the offline, hindsight
+# analysis and the models' training data): "final" = the trial's own final
+# (offset) position (handovers), or [x, y, z] in metres in the capture frame
+# (pick and place: the place location). online_target: the causal replay's.
 tasks:
   handover:
     body: wrist
     target: final
+    # The causal replay's target, known before the motion: "participant" (the
+    # mean main-stop point of the participant's other trials: a robot that has
+    # watched a few handovers of this person), or [x, y, z] in metres in the
+    # capture frame (a calibrated meeting point).
+    online_target: participant
   pick-place:
     body: cup
     target: [0.45, 0.0, 0.78]
+    online_target: [0.45, 0.0, 0.78]
 
 ingest:
   # Longest run of untracked frames that is interpolated [s]; longer = reject.
@@ -86,6 +93,12 @@ kinematics:
   # retraction straight after the handover) is cut at the turn; the turn is
   # judged on the path this long before and after it [s].
   reversal_window_s: 0.1
+  # The causal stream (what a robot watching the motion knows at each step): a
+  # least-squares polynomial of this order over the last causal_window_s of
+  # accepted samples, evaluated at the newest one. Unbiased (no lag) for motion
+  # of that order within the window; noisier than the centred offline filter.
+  causal_window_s: 0.1
+  causal_order: 2
 
 # Which trials train the models; every other trial is the test set.
 # Default: the paper's: 3 participants with the red cup.

@@ -840,6 +840,19 @@ def process_trial(
     )
 
 
+def _online_target(raw: Any, task: str) -> str | tuple[float, float, float]:
+    """``tasks.<task>.online_target``: ``participant`` or a point [x, y, z] [m]."""
+    if raw == "participant":
+        return "participant"
+    try:
+        vals = tuple(float(v) for v in raw)
+    except TypeError:
+        raise ConfigError(f"config: tasks.{task}.online_target must be 'participant' or [x, y, z], got {raw!r}") from None
+    if len(vals) != 3:
+        raise ConfigError(f"config: tasks.{task}.online_target must have 3 coordinates, got {raw!r}")
+    return (vals[0], vals[1], vals[2])
+
+
 @dataclass(frozen=True)
 class KinematicsParams:
     """All parameters of :func:`process_trial` (units as there)."""
@@ -859,6 +872,9 @@ class KinematicsParams:
     main_fraction: float = 0.5
     min_reach_m: float = 0.0
     reversal_window_s: float = 0.1
+    causal_window_s: float = 0.1
+    causal_order: int = 2
+    online_target: str | tuple[float, float, float] = "participant"
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], task: str) -> "KinematicsParams":
@@ -899,13 +915,28 @@ class KinematicsParams:
                 main_fraction=float(k["main_fraction"]),
                 min_reach_m=float(k["min_reach_m"]),
                 reversal_window_s=float(k["reversal_window_s"]),
+                causal_window_s=float(k["causal_window_s"]),
+                causal_order=int(k["causal_order"]),
+                online_target=_online_target(tasks[task].get("online_target"), task),
             )
         except KeyError as err:
             raise ConfigError(f"config: missing key {err.args[0]!r} for kinematics") from err
 
     def as_kwargs(self) -> dict[str, Any]:
         """Keyword arguments for :func:`process_trial`."""
-        return asdict(self)
+        out = asdict(self)
+        for k in ("causal_window_s", "causal_order", "online_target"):
+            out.pop(k)
+        return out
+
+    def stream(self, trial: Trial, target: np.ndarray) -> Stream:
+        """:func:`causal_stream` of ``trial`` towards ``target`` [m] with these settings."""
+        return causal_stream(
+            trial, target, window_s=self.causal_window_s, order=self.causal_order, onset_speed=self.onset_speed,
+            offset_speed=self.offset_speed, min_duration_s=self.min_duration_s, min_reach_m=self.min_reach_m,
+            glitch_jump_m=self.glitch_jump_m, glitch_frames=self.glitch_frames, max_gap_s=self.max_gap_s,
+            reversal_window_s=self.reversal_window_s,
+        )
 
     def process(self, trial: Trial) -> Segment:
         """``process_trial(trial, **self.as_kwargs())``."""

@@ -12,6 +12,7 @@ __all__ = [
     "MANIFEST_COLUMNS",
     "PREDICTIONS",
     "ROBOT_OUTCOME_FIELDS",
+    "STREAM",
     "SUMMARY",
     "TRIALS",
     "TRIAL_ID",
@@ -44,6 +45,22 @@ TRIALS: Columns = (
     *TRIAL_ID,
     ("step", "i32"),
     *((c, "f64") for c in ("t", "x", "xdot", "px", "py", "pz", "vx", "vy", "vz", "speed")),
+)
+
+#: ``results/kinematics/<participant>.stream.parquet``: the causal stream of each
+#: trial (:func:`carefulness.kinematics.causal_stream`), one row per capture
+#: sample from the recording's start to the causal stop. ``t`` [s] since the
+#: recording's first sample; ``x`` [m] distance to the target known before the
+#: motion (``target_source`` says how it was obtained); ``measured`` a fresh
+#: accepted sample; ``active`` between the causal onset and stop.
+STREAM: Columns = (
+    *TRIAL_ID,
+    ("step", "i32"),
+    *((c, "f64") for c in ("t", "x", "xdot", "px", "py", "pz", "vx", "vy", "vz", "speed")),
+    ("measured", "bool"),
+    ("active", "bool"),
+    ("stop_reason", "str"),
+    ("target_source", "str"),
 )
 
 #: ``results/trial_summary.parquet``: one row per trial (SI units).

@@ -9,6 +9,7 @@ rule kinematics:
     output:
         steps=f"{RESULTS}/kinematics/{{participant}}.parquet",
         summary=f"{RESULTS}/kinematics/{{participant}}.summary.parquet",
+        stream=f"{RESULTS}/kinematics/{{participant}}.stream.parquet",
         manifest=f"{RESULTS}/kinematics/{{participant}}.tsv",
     params:
         code=CODE_VERSION,
@@ -21,7 +22,7 @@ rule kinematics:
         f"{RESULTS}/benchmarks/kinematics/{{participant}}.tsv"
     shell:
         "carefulness stage kinematics {input.manifest:q} --steps {output.steps:q} "
-        "--summary {output.summary:q} --manifest {output.manifest:q} "
+        "--summary {output.summary:q} --stream {output.stream:q} --manifest {output.manifest:q} "
         "--settings {params.settings} > {log:q} 2>&1"
 
 

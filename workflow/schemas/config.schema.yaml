@@ -18,13 +18,18 @@ definitions:
   task:
     type: object
     additionalProperties: false
-    required: [body, target]
+    required: [body, target, online_target]
     properties:
       body: {type: string, minLength: 1, description: tracked rigid body (Motive) or marker (C3D, legacy) name}
       target:
         description: '"final" (the trial''s own final point) or a fixed [x, y, z] in metres'
         oneOf:
           - {const: final}
+          - {$ref: "#/definitions/point3"}
+      online_target:
+        description: the causal replay's target, known before the motion
+        oneOf:
+          - {const: participant}
           - {$ref: "#/definitions/point3"}
 properties:
   logs: {type: string, minLength: 1, description: input folder with participants.tsv}
@@ -62,7 +67,7 @@ properties:
   kinematics:
     type: object
     additionalProperties: false
-    required: [rate_hz, glitch_jump_m, glitch_frames, frozen_frames, savgol_window_s, savgol_order, onset_speed, offset_speed, min_duration_s, merge_gap_s, main_fraction, min_reach_m, reversal_window_s]
+    required: [rate_hz, glitch_jump_m, glitch_frames, frozen_frames, savgol_window_s, savgol_order, onset_speed, offset_speed, min_duration_s, merge_gap_s, main_fraction, min_reach_m, reversal_window_s, causal_window_s, causal_order]
     properties:
       rate_hz: {type: number, exclusiveMinimum: 0}
       glitch_jump_m: {type: number, exclusiveMinimum: 0}
@@ -77,6 +82,8 @@ properties:
       main_fraction: {type: number, exclusiveMinimum: 0, maximum: 1}
       min_reach_m: {type: number, minimum: 0}
       reversal_window_s: {type: number, exclusiveMinimum: 0}
+      causal_window_s: {type: number, exclusiveMinimum: 0}
+      causal_order: {type: integer, minimum: 1, maximum: 3}
   split:
     type: object
     additionalProperties: false

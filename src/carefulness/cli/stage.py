@@ -47,13 +47,14 @@ def kinematics(
     steps: Annotated[Path, typer.Option(help="The per-step table to write (Parquet).")],
     summary: Annotated[Path, typer.Option(help="The per-trial summary to write (Parquet).")],
     out_manifest: Annotated[Path, typer.Option("--manifest", help="The kinematics manifest to write (TSV).")],
+    stream: Annotated[Optional[Path], typer.Option(help="The causal streams to write (Parquet).")] = None,
     config: ConfigOpt = None,
     settings: SettingsOpt = None,
 ) -> None:
-    """Segment, de-glitch, smooth and differentiate one participant's trials."""
+    """Segment, de-glitch, smooth and differentiate one participant's trials; their causal streams."""
     from carefulness.pipeline.kinematics import kinematics_participant
 
-    rows = kinematics_participant(manifest, load_config(config, settings), steps, summary, out_manifest)
+    rows = kinematics_participant(manifest, load_config(config, settings), steps, summary, out_manifest, stream)
     bad = [r for r in rows if not r.accepted]
     for r in bad:
         typer.echo(f"rejected: {r.reason}", err=True)

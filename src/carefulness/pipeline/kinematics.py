@@ -19,12 +19,12 @@ from carefulness.errors import KinematicsError
 from carefulness.features import cut_statistics, trial_features
 from carefulness.io import mcap
 from carefulness.io.tables import concat_parquet, polars_schema, write_parquet
-from carefulness.kinematics import KinematicsParams, Segment
+from carefulness.kinematics import KinematicsParams, Segment, Stream
 from carefulness.pipeline.manifest import ManifestRow, read_manifest, reject, write_manifest
-from carefulness.schema import SUMMARY, TRIAL_ID, TRIAL_KEY, TRIALS
+from carefulness.schema import STREAM, SUMMARY, TRIAL_ID, TRIAL_KEY, TRIALS
 from carefulness.trial import Trial
 
-__all__ = ["collect", "kinematics_participant", "summary_frame", "trials_frame"]
+__all__ = ["collect", "kinematics_participant", "online_targets", "stream_frame", "summary_frame", "trials_frame"]
 
 _ID_SCHEMA = polars_schema(TRIAL_ID)
 _SORT = list(TRIAL_KEY)
@@ -125,18 +125,63 @@ def summary_frame(trials_and_segments: Iterable[tuple[Trial, Segment]]) -> pl.Da
     return pl.DataFrame(rows, schema=schema).sort(_SORT)
 
 
+def online_targets(done: list[tuple[Trial, Segment]], params: dict[str, KinematicsParams]) -> list[tuple[np.ndarray, str]]:
+    """The causal replay's target of each trial, known before its motion, and how it was obtained.
+
+    ``participant``: the mean main-stop point of the participant's *other*
+    trials of the same task (a robot that has watched this person's other
+    handovers); a fixed point: as configured. A participant with a single
+    trial has no other trial: its target is its own offline end point,
+    said so in ``target_source``.
+    """
+    out = []
+    for i, (trial, _seg) in enumerate(done):
+        spec = params[trial.task].online_target
+        if spec != "participant":
+            out.append((np.asarray(spec, float), "fixed point from the config"))
+            continue
+        others = [s.position[-1] for j, (t, s) in enumerate(done) if j != i and t.task == trial.task]
+        if others:
+            out.append((np.mean(others, axis=0), f"mean end point of the participant's {len(others)} other trials"))
+        else:
+            out.append((done[i][1].position[-1].copy(), "its own end point (the participant has no other trial)"))
+    return out
+
+
+def stream_frame(done: list[tuple[Trial, Segment]], streams: list[tuple[Stream, str]]) -> pl.DataFrame:
+    """One row per causal step of every trial (:data:`carefulness.schema.STREAM`), sorted like :func:`trials_frame`."""
+    schema = polars_schema(STREAM)
+    if not done:
+        return pl.DataFrame(schema=schema)
+    parts = []
+    for (trial, _), (st, source) in zip(done, streams):
+        n = st.n_steps
+        cols: dict[str, Any] = {c: pl.Series(c, [v] * n, dtype=_ID_SCHEMA[c]) for c, v in _identity(trial).items()}
+        cols["step"] = pl.Series("step", np.arange(n, dtype=np.int32))
+        cols.update(
+            t=st.t, x=st.x, xdot=st.xdot, px=st.position[:, 0], py=st.position[:, 1], pz=st.position[:, 2],
+            vx=st.velocity[:, 0], vy=st.velocity[:, 1], vz=st.velocity[:, 2], speed=st.speed,
+            measured=st.measured, active=st.active, stop_reason=[st.stop_reason] * n, target_source=[source] * n,
+        )
+        parts.append(pl.DataFrame(cols, schema=schema))
+    return pl.concat(parts, how="vertical").sort([*_SORT, "step"])
+
+
 def kinematics_participant(
     manifest: str | Path,
     cfg: dict[str, Any],
     steps_out: str | Path,
     summary_out: str | Path,
     manifest_out: str | Path,
+    stream_out: str | Path | None = None,
 ) -> list[ManifestRow]:
     """Segment and differentiate every accepted trial of one ingest manifest.
 
-    Writes the per-step table and the per-trial summary as Parquet and a
-    manifest row per trial (a trial the kinematics cannot use is rejected with
-    the reason, never dropped).
+    Writes the per-step table (offline: the hindsight segmentation), the
+    per-trial summary, the causal streams (``stream_out``: what a robot
+    watching the motion knows at each step, towards a target known before it)
+    as Parquet, and a manifest row per trial (a trial the kinematics cannot
+    use is rejected with the reason, never dropped).
     """
     strict = bool(cfg.get("strict", False))
     rows: list[ManifestRow] = []
@@ -160,6 +205,10 @@ def kinematics_participant(
     summary = summary_frame(done) if done else pl.DataFrame()
     write_parquet(steps, steps_out)
     write_parquet(summary, summary_out)
+    if stream_out is not None:
+        targets = online_targets(done, params_by_task)
+        streams = [(params_by_task[t.task].stream(t, tgt), src) for (t, _), (tgt, src) in zip(done, targets)]
+        write_parquet(stream_frame(done, streams) if done else pl.DataFrame(), stream_out)
     write_manifest(manifest_out, rows)
     return rows
 
