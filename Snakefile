@@ -23,7 +23,7 @@ include: "workflow/rules/reports.smk"
 localrules:
     all,
     trials,
-    train_set,
+    fold_data,
     rulegraph,
     summary,
 
@@ -33,17 +33,16 @@ rule all:
         trials=f"{RESULTS}/trials.parquet",
         summary=f"{RESULTS}/trial_summary.parquet",
         rejected=f"{RESULTS}/ingest/rejected.tsv",
-        models=expand(f"{RESULTS}/models/{{label}}.json", label=["not_careful", "careful"]),
+        models=expand(f"{RESULTS}/folds/{{fold}}/models/{{label}}.json", fold=FOLD_NAMES, label=["not_careful", "careful"]),
         fig2=f"{RESULTS}/report/figures/fig2_duration_speed.png",
         fig4=f"{RESULTS}/report/figures/fig4_models.png",
         rrd=expand(f"{RESULTS}/rrd/{{participant}}", participant=PARTICIPANT_IDS),
         predictions=f"{RESULTS}/report/predictions.csv",
         fig5=f"{RESULTS}/report/figures/fig5_beliefs.png",
         fig6=f"{RESULTS}/report/figures/fig6_confusion.png",
-        sweep=f"{RESULTS}/report/classifier_sweep.csv",
         table1=f"{RESULTS}/report/table1.md",
         fig3=f"{RESULTS}/report/figures/fig3_pipeline.png",
         summary_md=f"{RESULTS}/report/summary.md",
-        model_selection=f"{RESULTS}/report/model_selection.csv",
+        headline=f"{RESULTS}/report/headline.csv",
         reality=f"{RESULTS}/report/reality.csv",
     default_target: True

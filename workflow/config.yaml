@@ -100,40 +100,69 @@ kinematics:
   causal_window_s: 0.1
   causal_order: 2
 
-# Which trials train the models; every other trial is the test set.
-# Default: the paper's: 3 participants with the red cup.
+# The paper's split: which trials train the models; every other trial is the
+# test set. Default: the paper's: 3 participants with the red cup.
 split:
   train:
     participants: [p01, p02, p03]
     objects: [red-cup]
 
 models:
-  # Number of Gaussian components per model, or "bic" to choose by BIC in
-  # [1, max_components]. Chosen by leave-one-participant-out on the training
-  # split (results/report/model_selection.csv): with the likelihood objective
-  # the held-out velocity RMSE is lowest and the held-out conditional
-  # log-density levels off at K = 4; the MSE objective fits f(x) as well but
-  # gives far worse densities, which the likelihood-ratio classifier uses.
-  n_components: 4
-  max_components: 6
-  # SEDS objective: "likelihood" or "mse".
-  objective: likelihood
+  # SEDS models: every subsample-th sample of each trial (120 Hz samples are
+  # strongly correlated within the 0.1 s smoothing window; 20 Hz keeps the
+  # shape of a 0.5 s approach and makes the model selection's fits six times cheaper).
+  subsample: 6
 
 classifier:
-  # Paper Eq. 3 adaptation rate and step [s].
-  eps: 4.0
+  # Paper Eq. 3 and LLR step [s] (the capture period).
   dt: 0.008333333333333333
-  # Sequential likelihood-ratio classifier: decision threshold on |log LR|
-  # (4.6 = log 99: commit at P >= 0.99), and the correlation time [s] of
-  # successive samples used to down-weight them (the smoothing window).
-  llr_threshold: 4.6
+  # Sequential likelihood ratio: the correlation time [s] of successive
+  # samples used to down-weight them (the smoothing window).
   llr_correlation_time_s: 0.1
-  # Prefix-feature logistic-regression baseline: inverse regularisation.
-  baseline_C: 1.0
+
+# Every classifier and model setting is SELECTED inside the workflow, per fold,
+# by leave-one-participant-out over that fold's training participants only:
+# these are the grids. SEDS objective and K by the held-out conditional
+# log-density; then, with those inner models, the rest by the inner folds'
+# causal predictions: eps, the baselines' and the transfer classifier's
+# regularisation and the calibration by the balanced accuracy at the end of
+# the motion, the commitment thresholds (on the probability of the leading
+# label) by the balanced share decided and right. Ties: the first value listed.
+# The chosen values: results/folds/<fold>/selection.json (report/hyperparameters.csv).
+selection:
+  # SEDS objective: the likelihood gives the densities the likelihood-ratio
+  # classifier needs; add mse to the list to have it compared (by the same
+  # held-out log-density, it loses: its densities are fitted after the fact).
+  objective: [likelihood]
+  n_components: [2, 4, 6]
+  eps: [0.4, 1.2, 4.0, 12.0, 40.0]
+  paper_commit: [0.55, 0.6, 0.7, 0.8, 0.9]
+  llr_commit: [0.8, 0.9, 0.95, 0.99]
+  baseline_C: [0.1, 1.0, 10.0]
+  baseline_commit: [0.6, 0.7, 0.8, 0.9]
+  transfer_C: [0.01, 0.1, 1.0]
+  transfer_calibration: [none, participant]
+  transfer_commit: [0.6, 0.7, 0.8, 0.9]
+
+evaluation:
+  # Beside the paper's split: leave-one-participant-out, every trial predicted
+  # by models and classifiers that never saw its participant (one fold per
+  # participant of the pool, trained on the others; lopo-all, trained on the
+  # whole pool, for the participants outside it, e.g. pick and place).
+  lopo: true
+  # Tasks whose participants make the leave-one-participant-out pool.
+  lopo_train_tasks: [handover]
+  # "Early": correct and decided within this time of the recording's start [s].
+  early_s: 0.5
+  # Bootstrap resamples of the 95 % intervals (participants, then trials).
+  bootstrap: 1000
 
 # The simulated KUKA iiwa 14 that handles the cup after each trial.
 robot:
-  # Whose decision picks the robot's mode: paper, llr or baseline.
+  # Whose causal decision (paper's fold) picks the robot's mode: paper, llr,
+  # baseline, transfer, majority, elapsed_threshold or peak_speed_threshold.
+  # The robot starts when the decision is announced; an undecided classifier
+  # leaves the robot careful, starting when the motion ends.
   classifier: paper
   # The person's final point maps into the robot's pick region on the table:
   # mocap_origin[task] (capture frame, m) lands on pick_center (robot frame,

@@ -18,7 +18,12 @@ and, per recording, the cut statistics: ``started_moving`` (speed over
 first 10 % of the recording), ``still_moving`` (speed over 0.05 m/s at the
 last sample), ``moves_away`` (more than 2 cm from the stop point after the
 stop), ``second_movement`` (over 0.1 m/s after the stop), ``fastest_late``
-(the recording's fastest sample in its last 10 %). Numeric only; no I/O.
+(the recording's fastest sample in its last 10 %).
+
+Then, for classifiers that transfer to new people, the *causal prefix
+features* of a 3-D motion (:func:`prefix_features`, and the same one step at a
+time, :class:`PrefixAccumulator`): at each step, figures of the motion
+observed so far only. Numeric only; no I/O.
 """
 
 from __future__ import annotations
@@ -29,7 +34,10 @@ from scipy.signal import savgol_filter
 
 from carefulness.kinematics import Segment, savgol_window
 
-__all__ = ["CUT_STATISTICS", "TRIAL_FEATURES", "cut_statistics", "trial_features"]
+__all__ = [
+    "CUT_STATISTICS", "PREFIX_FEATURES", "TRIAL_FEATURES", "PrefixAccumulator", "cut_statistics", "prefix_features",
+    "trial_features",
+]
 
 #: Whole-trial feature names (:func:`trial_features`), in table order.
 TRIAL_FEATURES: tuple[str, ...] = (
@@ -86,3 +94,108 @@ def cut_statistics(seg: Segment) -> dict[str, bool]:
         "second_movement": bool(seg.after_stop_peak_speed > SECOND_M_S),
         "fastest_late": bool(seg.fastest_time_frac >= 0.9),
     }
+
+
+# --------------------------------------------------------------------------
+# causal prefix features of a motion in 3-D
+# --------------------------------------------------------------------------
+
+#: Columns of :func:`prefix_features` (natural logs of the positive figures:
+#: people differ by factors, not by amounts).
+PREFIX_FEATURES: tuple[str, ...] = (
+    "log_elapsed", "log_first_speed", "log_peak_speed", "log_mean_speed", "log_peak_deceleration",
+    "log_z_range", "log_travel", "speed",
+)
+_FLOOR = {"elapsed": 1e-2, "speed": 1e-3, "deceleration": 1e-2, "length": 1e-3}
+#: Lag of the speed difference behind the peak deceleration [s].
+DECELERATION_LAG_S = 0.05
+
+
+def prefix_features(t: np.ndarray, position: np.ndarray, speed: np.ndarray, rate_hz: float) -> np.ndarray:
+    """Features of the motion observed up to each step, (T, len(PREFIX_FEATURES)); row k uses steps 0..k only.
+
+    Inputs are one trial's causal stream from its onset (times [s] since the
+    recording's first sample, positions [m], speeds [m/s], capture frame, Z up).
+    Columns: the time elapsed since the recording's start [s]; the speed at
+    the first step; the peak and mean speed so far [m/s]; the peak
+    deceleration so far, the largest fall of the speed over
+    ``DECELERATION_LAG_S`` [m/s^2]; the vertical range so far [m]; the path
+    travelled so far [m] (all as natural logs, floored); and the current speed
+    [m/s].
+    """
+    t = np.asarray(t, float)
+    position = np.asarray(position, float)
+    speed = np.asarray(speed, float)
+    n = t.size
+    if n == 0:
+        return np.zeros((0, len(PREFIX_FEATURES)))
+    lag = max(1, int(round(DECELERATION_LAG_S * rate_hz)))
+    drop = np.zeros(n)
+    if n > lag:
+        drop[lag:] = (speed[:-lag] - speed[lag:]) / (lag / rate_hz)
+    steps = np.zeros(n)
+    steps[1:] = np.linalg.norm(np.diff(position, axis=0), axis=1)
+    z = position[:, 2]
+    return np.column_stack([
+        np.log(np.maximum(t, _FLOOR["elapsed"])),
+        np.full(n, np.log(max(speed[0], _FLOOR["speed"]))),
+        np.log(np.maximum(np.maximum.accumulate(speed), _FLOOR["speed"])),
+        np.log(np.maximum(np.cumsum(speed) / np.arange(1, n + 1), _FLOOR["speed"])),
+        np.log(np.maximum(np.maximum.accumulate(drop), _FLOOR["deceleration"])),
+        np.log(np.maximum(np.maximum.accumulate(z) - np.minimum.accumulate(z), _FLOOR["length"])),
+        np.log(np.maximum(np.cumsum(steps), _FLOOR["length"])),
+        speed,
+    ])
+
+
+class PrefixAccumulator:
+    """:func:`prefix_features` one step at a time (the streaming face; same numbers as the batch).
+
+    Args:
+        rate_hz: the stream's rate [Hz] (for the deceleration lag).
+    """
+
+    def __init__(self, rate_hz: float) -> None:
+        self.rate_hz = float(rate_hz)
+        self.lag = max(1, int(round(DECELERATION_LAG_S * rate_hz)))
+        self.reset()
+
+    def reset(self) -> None:
+        """Before the first step."""
+        self.n = 0
+        self._speeds: list[float] = []
+        self._first = 0.0
+        self._peak = 0.0
+        self._sum = 0.0
+        self._drop = 0.0
+        self._zmin = np.inf
+        self._zmax = -np.inf
+        self._travel = 0.0
+        self._last: np.ndarray | None = None
+
+    def step(self, t: float, position: np.ndarray, speed: float) -> np.ndarray:
+        """Add one step (time [s] since the recording's start, position [m], speed [m/s]); return its feature row."""
+        if self.n == 0:
+            self._first = speed
+            self._peak = speed
+        self._peak = max(self._peak, speed)
+        self._sum += speed
+        self._speeds.append(speed)
+        if self.n >= self.lag:
+            self._drop = max(self._drop, (self._speeds[-1 - self.lag] - speed) / (self.lag / self.rate_hz))
+        z = float(position[2])
+        self._zmin, self._zmax = min(self._zmin, z), max(self._zmax, z)
+        if self._last is not None:
+            self._travel += float(np.linalg.norm(position - self._last))
+        self._last = np.array(position, float)
+        self.n += 1
+        return np.array([
+            np.log(max(t, _FLOOR["elapsed"])),
+            np.log(max(self._first, _FLOOR["speed"])),
+            np.log(max(self._peak, _FLOOR["speed"])),
+            np.log(max(self._sum / self.n, _FLOOR["speed"])),
+            np.log(max(self._drop, _FLOOR["deceleration"])),
+            np.log(max(self._zmax - self._zmin, _FLOOR["length"])),
+            np.log(max(self._travel, _FLOOR["length"])),
+            speed,
+        ])

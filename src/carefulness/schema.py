@@ -9,6 +9,7 @@ This module imports nothing (every other module may import it).
 from __future__ import annotations
 
 __all__ = [
+    "ANTICIPATION",
     "MANIFEST_COLUMNS",
     "PREDICTIONS",
     "ROBOT_OUTCOME_FIELDS",
@@ -97,21 +98,55 @@ SUMMARY: Columns = (
 )
 
 #: ``results/predictions/<participant>.parquet`` and ``report/predictions.csv``:
-#: one row per trial and classifier.
+#: one row per trial, fold, mode and classifier. ``fold``: ``paper`` (the
+#: paper's split) or ``lopo`` (models and classifiers that never saw the
+#: participant); ``mode``: ``causal`` (what a robot knows at each step) or
+#: ``offline`` (the hindsight analysis); ``split``: the trial's set within the
+#: fold (train, test, pick-place, lopo, unlabelled). ``predicted_label`` and
+#: ``p_careful``: after the motion's last step; ``decided``, ``decision_*``: the
+#: causal commitment (``decision_time_s`` [s] since the recording's first sample
+#: in causal mode, since the reach's onset in offline mode; null when
+#: undecided); ``lock_in_*``: the step after which the label never changes
+#: (known only in hindsight). ``motion_s`` [s]: the classified motion's last
+#: step time.
 PREDICTIONS: Columns = (
     *((k, "str") for k in TRIAL_KEY),
     ("task", "str"),
     ("synthetic", "bool"),
+    ("fold", "str"),
+    ("mode", "str"),
     ("split", "str"),
     ("true_label", "str"),
     ("classifier", "str"),
     ("predicted_label", "str"),
+    ("p_careful", "f64"),
+    ("decided", "bool"),
+    ("decision_label", "str"),
     ("decision_step", "i64"),
     ("decision_time_s", "f64"),
-    ("p_careful", "f64"),
-    ("committed", "bool"),
+    ("decision_p", "f64"),
+    ("lock_in_step", "i64"),
+    ("lock_in_time_s", "f64"),
     ("n_steps", "i64"),
-    ("duration_s", "f64"),
+    ("motion_s", "f64"),
+)
+
+#: ``results/predictions/<participant>.anticipation.parquet``: per trial, fold,
+#: mode and classifier, the prediction from the motion observed up to each
+#: time ``t_s`` [s] of a grid (since the recording's start in causal mode),
+#: and whether the classifier had committed by then.
+ANTICIPATION: Columns = (
+    *((k, "str") for k in TRIAL_KEY),
+    ("fold", "str"),
+    ("mode", "str"),
+    ("split", "str"),
+    ("true_label", "str"),
+    ("classifier", "str"),
+    ("t_s", "f64"),
+    ("predicted_label", "str"),
+    ("decided_by_t", "bool"),
+    ("decision_label", "str"),
+    ("still_moving", "bool"),
 )
 
 #: Columns of a stage manifest (``results/ingest/<participant>.tsv``, ...):

@@ -115,3 +115,28 @@ def stem_of(name):
 def results_of(wildcards, output):
     """params: the results folder, as the grandparent of the rule's first output (results/report/<file>)."""
     return os.path.dirname(os.path.dirname(output[0]))
+
+
+def _folds():
+    """The folds (carefulness.split.folds): the paper's split and, with evaluation.lopo, leave-one-participant-out."""
+    from carefulness.split import folds
+
+    return folds(config, {p: PARTICIPANTS.loc[p, "task"] for p in PARTICIPANT_IDS})
+
+
+FOLDS = _folds()
+FOLD_NAMES = list(FOLDS)
+
+wildcard_constraints:
+    fold="|".join(map(lambda f: f.replace(".", r"\."), FOLD_NAMES)),
+
+
+def folds_of(participant):
+    """The fold folders that predict a participant: the paper's, and its leave-one-participant-out fold."""
+    from carefulness.split import PAPER_FOLD, lopo_fold_of
+
+    names = [PAPER_FOLD]
+    lopo = lopo_fold_of(participant, FOLD_NAMES)
+    if lopo is not None:
+        names.append(lopo)
+    return [f"{RESULTS}/folds/{f}" for f in names]

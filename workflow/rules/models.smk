@@ -1,84 +1,69 @@
-# Models: the training set, one SEDS dynamical system per label fitted on it,
-# and the evidence for the settings (model selection, the classifier sweep),
-# all from the training split only.
-
-TRAIN_PARTICIPANTS = [p for p in config["split"]["train"]["participants"] if p in PARTICIPANT_IDS]
+# Models: per fold (the paper's split; leave-one-participant-out), the training
+# set, every setting selected by leave-one-participant-out over the fold's
+# training participants only, and one SEDS dynamical system per label.
 
 
-rule train_set:
+def fold_tables(kind):
+    """input: the kinematics tables (kind: steps or stream) of a fold's training participants only."""
+    suffix = {"steps": "parquet", "stream": "stream.parquet"}[kind]
+
+    def get(wildcards):
+        return [f"{RESULTS}/kinematics/{p}.{suffix}" for p in FOLDS[wildcards.fold].participants]
+
+    return get
+
+
+def fold_spec(wildcards):
+    """params: the fold's training participants (and objects) as CLI options."""
+    f = FOLDS[wildcards.fold]
+    out = repeat_option("--participant", f.participants)
+    if f.objects is not None:
+        out += " " + repeat_option("--object", f.objects)
+    return out
+
+
+rule fold_data:
     input:
-        steps=expand(f"{RESULTS}/kinematics/{{participant}}.parquet", participant=TRAIN_PARTICIPANTS),
+        steps=fold_tables("steps"),
+        streams=fold_tables("stream"),
     output:
-        train=f"{RESULTS}/train.parquet",
+        train=f"{RESULTS}/folds/{{fold}}/train.parquet",
+        stream=f"{RESULTS}/folds/{{fold}}/train_stream.parquet",
     params:
         code=CODE_VERSION,
-        settings=settings("split"),
+        spec=fold_spec,
+        inputs=lambda w, input: repeat_option("--steps", input.steps) + " " + repeat_option("--stream", input.streams),
     conda:
         ENV
     log:
-        f"{RESULTS}/logs/train_set.log",
+        f"{RESULTS}/logs/fold_data/{{fold}}.log",
     benchmark:
-        f"{RESULTS}/benchmarks/train_set.tsv"
+        f"{RESULTS}/benchmarks/fold_data/{{fold}}.tsv"
     shell:
-        "carefulness stage train-set {input.steps:q} -o {output.train:q} --settings {params.settings} > {log:q} 2>&1"
+        "carefulness stage fold-data {wildcards.fold} {params.spec} {params.inputs} "
+        "-o {output.train:q} --stream-out {output.stream:q} > {log:q} 2>&1"
 
 
 rule fit:
     input:
-        trials=f"{RESULTS}/train.parquet",
+        train=f"{RESULTS}/folds/{{fold}}/train.parquet",
+        stream=f"{RESULTS}/folds/{{fold}}/train_stream.parquet",
     output:
-        not_careful=f"{RESULTS}/models/not_careful.json",
-        careful=f"{RESULTS}/models/careful.json",
+        not_careful=f"{RESULTS}/folds/{{fold}}/models/not_careful.json",
+        careful=f"{RESULTS}/folds/{{fold}}/models/careful.json",
+        selection=f"{RESULTS}/folds/{{fold}}/selection.json",
+        scores=f"{RESULTS}/folds/{{fold}}/selection.csv",
     params:
         code=CODE_VERSION,
-        out_dir=parent_of("careful"),
-        settings=settings("split", "models", "seed"),
+        spec=fold_spec,
+        out_dir=parent_of("selection"),
+        settings=settings("seed", "models", "classifier", "selection"),
     conda:
         ENV
     log:
-        f"{RESULTS}/logs/fit.log",
+        f"{RESULTS}/logs/fit/{{fold}}.log",
     benchmark:
-        f"{RESULTS}/benchmarks/fit.tsv"
+        f"{RESULTS}/benchmarks/fit/{{fold}}.tsv"
     shell:
-        "carefulness stage fit {input.trials:q} --out-dir {params.out_dir:q} "
-        "--settings {params.settings} > {log:q} 2>&1"
-
-
-rule model_selection:
-    input:
-        train=f"{RESULTS}/train.parquet",
-    output:
-        table=report(f"{RESULTS}/report/model_selection.csv", caption="../report/model_selection.rst", category="Tables"),
-    params:
-        code=CODE_VERSION,
-        settings=settings("models", "seed"),
-    conda:
-        ENV
-    log:
-        f"{RESULTS}/logs/model_selection.log",
-    benchmark:
-        f"{RESULTS}/benchmarks/model_selection.tsv"
-    shell:
-        "carefulness stage model-selection {input.train:q} -o {output.table:q} --settings {params.settings} > {log:q} 2>&1"
-
-
-rule sweep:
-    input:
-        train=f"{RESULTS}/train.parquet",
-        not_careful=f"{RESULTS}/models/not_careful.json",
-        careful=f"{RESULTS}/models/careful.json",
-    output:
-        sweep=report(f"{RESULTS}/report/classifier_sweep.csv", caption="../report/sweep.rst", category="Tables"),
-    params:
-        code=CODE_VERSION,
-        models=parent_of("careful"),
-        settings=settings("split", "classifier"),
-    conda:
-        ENV
-    log:
-        f"{RESULTS}/logs/sweep.log",
-    benchmark:
-        f"{RESULTS}/benchmarks/sweep.tsv"
-    shell:
-        "carefulness stage sweep --models {params.models:q} --train {input.train:q} -o {output.sweep:q} "
-        "--settings {params.settings} > {log:q} 2>&1"
+        "carefulness stage fit {wildcards.fold} {params.spec} --train {input.train:q} --stream {input.stream:q} "
+        "--out-dir {params.out_dir:q} --settings {params.settings} > {log:q} 2>&1"

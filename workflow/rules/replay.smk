@@ -1,19 +1,29 @@
-# Replay: every accepted trial of a participant through the three classifiers
-# (per-step tables and one prediction row per trial and classifier).
+# Replay: every accepted trial of a participant through every classifier, for
+# the paper's fold and the participant's leave-one-participant-out fold, in
+# causal mode (what a robot knows at each step) and offline (hindsight).
+
+
+def fold_inputs(wildcards):
+    """input: the selection and models of every fold that predicts the participant."""
+    out = []
+    for f in folds_of(wildcards.participant):
+        out += [f"{f}/selection.json", f"{f}/models/not_careful.json", f"{f}/models/careful.json",
+                f"{f}/train.parquet", f"{f}/train_stream.parquet"]
+    return out
 
 
 rule replay:
     input:
         steps=f"{RESULTS}/kinematics/{{participant}}.parquet",
-        train=f"{RESULTS}/train.parquet",
-        not_careful=f"{RESULTS}/models/not_careful.json",
-        careful=f"{RESULTS}/models/careful.json",
+        stream=f"{RESULTS}/kinematics/{{participant}}.stream.parquet",
+        folds=fold_inputs,
     output:
         replay=directory(f"{RESULTS}/replay/{{participant}}"),
         predictions=f"{RESULTS}/predictions/{{participant}}.parquet",
+        anticipation=f"{RESULTS}/predictions/{{participant}}.anticipation.parquet",
     params:
         code=CODE_VERSION,
-        models=parent_of("careful"),
+        folds=lambda w: repeat_option("--fold", folds_of(w.participant)),
         settings=settings("split", "classifier"),
     conda:
         ENV
@@ -22,6 +32,6 @@ rule replay:
     benchmark:
         f"{RESULTS}/benchmarks/replay/{{participant}}.tsv"
     shell:
-        "carefulness stage replay {input.steps:q} --models {params.models:q} --train {input.train:q} "
+        "carefulness stage replay {input.steps:q} --stream {input.stream:q} {params.folds} "
         "--out-dir {output.replay:q} --predictions {output.predictions:q} "
-        "--settings {params.settings} > {log:q} 2>&1"
+        "--anticipation {output.anticipation:q} --settings {params.settings} > {log:q} 2>&1"

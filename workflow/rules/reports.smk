@@ -47,10 +47,10 @@ rule reality:
 
 rule fig4:
     input:
-        trials=f"{RESULTS}/train.parquet",
+        trials=f"{RESULTS}/folds/paper/train.parquet",
         summary=f"{RESULTS}/trial_summary.parquet",
-        not_careful=f"{RESULTS}/models/not_careful.json",
-        careful=f"{RESULTS}/models/careful.json",
+        not_careful=f"{RESULTS}/folds/paper/models/not_careful.json",
+        careful=f"{RESULTS}/folds/paper/models/careful.json",
     output:
         png=report(f"{RESULTS}/report/figures/fig4_models.png", caption="../report/fig4.rst", category="Figures"),
         svg=f"{RESULTS}/report/figures/fig4_models.svg",
@@ -73,9 +73,13 @@ rule fig4:
 rule report_classifiers:
     input:
         predictions=expand(f"{RESULTS}/predictions/{{participant}}.parquet", participant=PARTICIPANT_IDS),
+        anticipation=expand(f"{RESULTS}/predictions/{{participant}}.anticipation.parquet", participant=PARTICIPANT_IDS),
         replay=expand(f"{RESULTS}/replay/{{participant}}", participant=PARTICIPANT_IDS),
+        selection=expand(f"{RESULTS}/folds/{{fold}}/selection.json", fold=FOLD_NAMES),
+        scores=expand(f"{RESULTS}/folds/{{fold}}/selection.csv", fold=FOLD_NAMES),
     output:
         predictions=report(f"{RESULTS}/report/predictions.csv", caption="../report/predictions.rst", category="Tables"),
+        headline=report(f"{RESULTS}/report/headline.csv", caption="../report/headline.rst", category="Tables"),
         confusion=report(f"{RESULTS}/report/confusion.md", caption="../report/fig6.rst", category="Tables"),
         confusion_csv=f"{RESULTS}/report/confusion.csv",
         fig6=report(f"{RESULTS}/report/figures/fig6_confusion.png", caption="../report/fig6.rst", category="Figures"),
@@ -90,12 +94,19 @@ rule report_classifiers:
         decisions=report(f"{RESULTS}/report/decisions.csv", caption="../report/decisions.rst", category="Tables"),
         by_participant=report(f"{RESULTS}/report/by_participant.csv", caption="../report/groups.rst", category="Tables"),
         by_object=report(f"{RESULTS}/report/by_object.csv", caption="../report/groups.rst", category="Tables"),
+        hyperparameters=report(f"{RESULTS}/report/hyperparameters.csv", caption="../report/selection.rst", category="Tables"),
+        selection=report(f"{RESULTS}/report/selection.csv", caption="../report/selection.rst", category="Tables"),
     params:
         code=CODE_VERSION,
         inputs=lambda w, input: repeat_option("--predictions", input.predictions)
         + " "
-        + repeat_option("--replay", input.replay),
+        + repeat_option("--anticipation", input.anticipation)
+        + " "
+        + repeat_option("--replay", input.replay)
+        + " "
+        + repeat_option("--fold", [os.path.dirname(f) for f in input.selection]),
         out_dir=parent_of("predictions"),
+        settings=settings("seed", "evaluation"),
     conda:
         ENV
     log:
@@ -103,7 +114,8 @@ rule report_classifiers:
     benchmark:
         f"{RESULTS}/benchmarks/report_classifiers.tsv"
     shell:
-        "carefulness stage report-classifiers {params.inputs} --out-dir {params.out_dir:q} > {log:q} 2>&1"
+        "carefulness stage report-classifiers {params.inputs} --out-dir {params.out_dir:q} "
+        "--settings {params.settings} > {log:q} 2>&1"
 
 
 rule rulegraph:
@@ -162,18 +174,22 @@ rule summary:
         anticipation=f"{RESULTS}/report/anticipation.csv",
         calibration=f"{RESULTS}/report/calibration.csv",
         fig2=f"{RESULTS}/report/fig2_duration_speed.csv",
+        headline=f"{RESULTS}/report/headline.csv",
+        hyperparameters=f"{RESULTS}/report/hyperparameters.csv",
+        decisions=f"{RESULTS}/report/decisions.csv",
         table1=f"{RESULTS}/report/table1.csv",
         outcomes=f"{RESULTS}/report/outcomes.csv",
         reality=f"{RESULTS}/report/reality.csv",
         rejected=f"{RESULTS}/ingest/rejected.tsv",
-        not_careful=f"{RESULTS}/models/not_careful.json",
-        careful=f"{RESULTS}/models/careful.json",
+        not_careful=f"{RESULTS}/folds/paper/models/not_careful.json",
+        careful=f"{RESULTS}/folds/paper/models/careful.json",
     output:
         summary=report(f"{RESULTS}/report/summary.md", caption="../report/summary.rst", category="Summary"),
     params:
         code=CODE_VERSION,
         logs=LOGS,
         results=results_of,
+        settings=settings("evaluation"),
     conda:
         ENV
     log:
@@ -181,4 +197,5 @@ rule summary:
     benchmark:
         f"{RESULTS}/benchmarks/summary.tsv"
     shell:
-        "carefulness stage summary --results {params.results:q} --logs {params.logs:q} -o {output.summary:q} > {log:q} 2>&1"
+        "carefulness stage summary --results {params.results:q} --logs {params.logs:q} -o {output.summary:q} "
+        "--settings {params.settings} > {log:q} 2>&1"

@@ -3,8 +3,19 @@ title: carefulness workflow configuration
 description: workflow/config.yaml; every split, gain, rate and threshold lives here.
 type: object
 additionalProperties: false
-required: [logs, results, strict, seed, conditions, tasks, ingest, kinematics, split, models, classifier, robot]
+required: [logs, results, strict, seed, conditions, tasks, ingest, kinematics, split, models, classifier, selection, evaluation, robot]
 definitions:
+  positives:
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: number, exclusiveMinimum: 0}
+  commitments:
+    description: commitment thresholds on the probability of the leading label
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: number, minimum: 0.5, maximum: 1}
   point2:
     type: array
     items: {type: number}
@@ -99,30 +110,47 @@ properties:
   models:
     type: object
     additionalProperties: false
-    required: [n_components, max_components, objective]
+    required: [subsample]
     properties:
-      n_components:
-        oneOf:
-          - {type: integer, minimum: 1, maximum: 20}
-          - {const: bic}
-      max_components: {type: integer, minimum: 1, maximum: 20}
-      objective: {enum: [likelihood, mse]}
+      subsample: {type: integer, minimum: 1, maximum: 60}
   classifier:
     type: object
     additionalProperties: false
-    required: [eps, dt, llr_threshold, llr_correlation_time_s, baseline_C]
+    required: [dt, llr_correlation_time_s]
     properties:
       llr_correlation_time_s: {type: number, exclusiveMinimum: 0}
-      baseline_C: {type: number, exclusiveMinimum: 0}
-      eps: {type: number, exclusiveMinimum: 0}
       dt: {type: number, exclusiveMinimum: 0}
-      llr_threshold: {type: number, exclusiveMinimum: 0}
+  selection:
+    type: object
+    additionalProperties: false
+    required: [objective, n_components, eps, paper_commit, llr_commit, baseline_C, baseline_commit, transfer_C,
+               transfer_calibration, transfer_commit]
+    properties:
+      objective: {type: array, minItems: 1, uniqueItems: true, items: {enum: [likelihood, mse]}}
+      n_components: {type: array, minItems: 1, uniqueItems: true, items: {type: integer, minimum: 1, maximum: 20}}
+      eps: {$ref: "#/definitions/positives"}
+      paper_commit: {$ref: "#/definitions/commitments"}
+      llr_commit: {$ref: "#/definitions/commitments"}
+      baseline_C: {$ref: "#/definitions/positives"}
+      baseline_commit: {$ref: "#/definitions/commitments"}
+      transfer_C: {$ref: "#/definitions/positives"}
+      transfer_calibration: {type: array, minItems: 1, uniqueItems: true, items: {enum: [none, participant]}}
+      transfer_commit: {$ref: "#/definitions/commitments"}
+  evaluation:
+    type: object
+    additionalProperties: false
+    required: [lopo, lopo_train_tasks, early_s, bootstrap]
+    properties:
+      lopo: {type: boolean}
+      lopo_train_tasks: {type: array, minItems: 1, uniqueItems: true, items: {enum: [handover, pick-place]}}
+      early_s: {type: number, exclusiveMinimum: 0}
+      bootstrap: {type: integer, minimum: 100}
   robot:
     type: object
     additionalProperties: false
     required: [classifier, mocap_origin, pick_center, pick_half_extent, place, record_every, modes, task]
     properties:
-      classifier: {enum: [paper, llr, baseline]}
+      classifier: {enum: [paper, llr, baseline, transfer, majority, elapsed_threshold, peak_speed_threshold]}
       mocap_origin:
         type: object
         additionalProperties: false

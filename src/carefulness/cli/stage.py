@@ -77,75 +77,61 @@ def collect(
     echo(f"{n} trials in {trials}; {bad} rejected files listed in {rejected}")
 
 
-@app.command("train-set")
-def train_set(
-    steps: Annotated[list[Path], typer.Argument(help="The training participants' per-step tables.")],
-    output: Annotated[Path, typer.Option("-o", "--output", help="The training set to write (results/train.parquet).")],
-    config: ConfigOpt = None,
-    settings: SettingsOpt = None,
+@app.command("fold-data")
+def fold_data(
+    fold: Annotated[str, typer.Argument(help="The fold's name (paper, lopo-<participant>, lopo-all).")],
+    participant: Annotated[list[str], typer.Option(help="A training participant of the fold (repeat for each).")],
+    steps: Annotated[list[Path], typer.Option(help="A training participant's per-step table (repeat for each).")],
+    stream: Annotated[list[Path], typer.Option(help="A training participant's causal streams (repeat for each).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="The fold's training steps to write (Parquet).")],
+    stream_out: Annotated[Path, typer.Option(help="The fold's training streams to write (Parquet).")],
+    object: Annotated[Optional[list[str]], typer.Option("--object", help="A training object (repeat; default: every object).")] = None,
 ) -> None:
-    """Collect the training split's steps (training participants with the training objects)."""
-    from carefulness.pipeline.models import train_set as run
+    """The fold's training trials: its participants' labelled trials, offline steps and causal streams."""
+    from carefulness.pipeline.models import fold_data as run
+    from carefulness.split import Fold
 
-    n = run(steps, load_config(config, settings), output)
-    echo(f"{output}: {n} training trials")
+    spec = Fold(fold, tuple(participant), tuple(object) if object else None, None)
+    n = run(spec, steps, stream, output, stream_out)
+    echo(f"{output}: {n} training trials of fold {fold}")
 
 
 @app.command("fit")
 def fit(
-    trials: Annotated[Path, typer.Argument(help="The training set's steps (results/train.parquet).")],
-    out_dir: Annotated[Path, typer.Option("-o", "--out-dir", help="The folder to write one <label>.json model file per label to.")],
+    fold: Annotated[str, typer.Argument(help="The fold's name (paper, lopo-<participant>, lopo-all).")],
+    participant: Annotated[list[str], typer.Option(help="A training participant of the fold (repeat for each).")],
+    train: Annotated[Path, typer.Option(help="The fold's training steps (results/folds/<fold>/train.parquet).")],
+    stream: Annotated[Path, typer.Option(help="The fold's training streams (results/folds/<fold>/train_stream.parquet).")],
+    out_dir: Annotated[Path, typer.Option("-o", "--out-dir", help="The fold's folder: models/, selection.json, selection.csv.")],
+    object: Annotated[Optional[list[str]], typer.Option("--object", help="A training object (repeat; default: every object).")] = None,
     config: ConfigOpt = None,
     settings: SettingsOpt = None,
 ) -> None:
-    """Fit one SEDS model per label on the training split of the config."""
-    from carefulness.pipeline.models import fit_models
+    """Select every setting by leave-one-participant-out over the fold's participants; fit one SEDS model per label."""
+    from carefulness.pipeline.models import select_and_fit
+    from carefulness.split import Fold
 
-    for label, f in fit_models(trials, load_config(config, settings), out_dir).items():
-        echo(f"{label}: K={f['n_components']} on {f['n_trials']} trials ({f['n_samples']} samples)")
-
-
-@app.command("model-selection")
-def model_selection(
-    train: Annotated[Path, typer.Argument(help="The training set's steps (results/train.parquet).")],
-    output: Annotated[Path, typer.Option("-o", "--output", help="The table of held-out scores to write (CSV).")],
-    config: ConfigOpt = None,
-    settings: SettingsOpt = None,
-) -> None:
-    """K and the SEDS objective by leave-one-participant-out on the training split."""
-    from carefulness.pipeline.models import model_selection as run
-
-    echo(str(run(train, load_config(config, settings), output)))
-
-
-@app.command("sweep")
-def sweep(
-    models: Annotated[Path, typer.Option(help="The folder holding the fitted model files.")],
-    train: Annotated[Path, typer.Option(help="The training set's steps (results/train.parquet).")],
-    output: Annotated[Path, typer.Option("-o", "--output", help="The sweep table to write (CSV).")],
-    config: ConfigOpt = None,
-    settings: SettingsOpt = None,
-) -> None:
-    """How the classifiers' eps and threshold behave, on the training split only."""
-    from carefulness.pipeline.models import classifier_sweep
-
-    echo(str(classifier_sweep(models, train, load_config(config, settings), output)))
+    spec = Fold(fold, tuple(participant), tuple(object) if object else None, None)
+    chosen = select_and_fit(spec, train, stream, load_config(config, settings), out_dir)
+    echo(f"{out_dir}: " + ", ".join(f"{k} {v}" for k, v in sorted(chosen.items())
+                                    if k not in ("participants", "objects", "fold", "selected_by")))
 
 
 @app.command("replay")
 def replay(
     steps: Annotated[Path, typer.Argument(help="A participant's per-step table (results/kinematics/<participant>.parquet).")],
-    models: Annotated[Path, typer.Option(help="The folder holding the fitted model files.")],
-    train: Annotated[Path, typer.Option(help="The training set's steps (fits the prefix-feature baseline).")],
+    stream: Annotated[Path, typer.Option(help="The participant's causal streams (results/kinematics/<participant>.stream.parquet).")],
+    fold: Annotated[list[Path], typer.Option(help="A fold folder that predicts the participant (repeat; the paper's first).")],
     out_dir: Annotated[Path, typer.Option(help="The folder to write one replay table per trial to.")],
     predictions: Annotated[Path, typer.Option(help="The participant's predictions to write (Parquet).")],
+    anticipation: Annotated[Path, typer.Option(help="The participant's predictions over observed time to write (Parquet).")],
     config: ConfigOpt = None,
     settings: SettingsOpt = None,
 ) -> None:
-    """Every trial of a participant through the paper's classifier, the LLR and the baseline."""
+    """Every trial of a participant through every classifier, fold and mode (causal, offline)."""
     from carefulness.pipeline.replay import replay_participant
 
-    n = replay_participant(steps, models, train, load_config(config, settings), out_dir, predictions)
+    n = replay_participant(steps, stream, fold, load_config(config, settings), out_dir, predictions, anticipation)
     echo(f"{steps}: {n} trials replayed")
 
 
@@ -212,13 +198,17 @@ def reality(
 @app.command("report-classifiers")
 def report_classifiers(
     predictions: Annotated[list[Path], typer.Option(help="A participant's predictions (repeat for each).")],
+    anticipation: Annotated[list[Path], typer.Option(help="A participant's predictions over time (repeat for each).")],
     replay: Annotated[list[Path], typer.Option(help="A participant's replay folder (repeat for each).")],
+    fold: Annotated[list[Path], typer.Option(help="A fold folder (repeat for each): its selection files.")],
     out_dir: Annotated[Path, typer.Option(help="The report folder to write to (results/report).")],
+    config: ConfigOpt = None,
+    settings: SettingsOpt = None,
 ) -> None:
-    """Fig. 5, Fig. 6, the anticipation curve, per-participant and per-object tables, predictions.csv."""
+    """Every classifier table and figure: headline, Fig. 5, Fig. 6, anticipation, calibration, decisions, groups."""
     from carefulness.pipeline.reports import classifier_report
 
-    facts = classifier_report(predictions, replay, out_dir)
+    facts = classifier_report(predictions, anticipation, replay, fold, load_config(config, settings), out_dir)
     echo(f"{out_dir}: {facts['n_trials']} trials reported")
 
 
@@ -243,9 +233,11 @@ def summary(
     results: Annotated[Path, typer.Option(help="The results folder (its report tables and models are read).")],
     logs: Annotated[str, typer.Option(help="The logs folder the results came from (named in the summary).")],
     output: Annotated[Path, typer.Option("-o", "--output", help="The summary to write (Markdown).")],
+    config: ConfigOpt = None,
+    settings: SettingsOpt = None,
 ) -> None:
     """summary.md: every headline number of the paper beside ours."""
     from carefulness.pipeline.reports import summary as run
 
-    run(results, logs, output)
+    run(results, logs, load_config(config, settings), output)
     echo(str(output))

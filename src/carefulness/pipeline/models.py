@@ -1,35 +1,57 @@
-"""Models (``workflow/rules/models.smk``): the training set, one SEDS model per label, and the evidence for their settings.
+"""Models (``workflow/rules/models.smk``): per fold, the training set, the selected settings and the SEDS models.
 
-* :func:`train_set`: the training split's steps, from the training participants' tables only.
-* :func:`fit_models`: one SEDS dynamical system per label on the training split.
-* :func:`model_selection`: K and the SEDS objective by leave-one-participant-out on the training split.
-* :func:`classifier_sweep`: how the paper's ``eps`` and the LLR threshold behave on the training split.
+A *fold* (:func:`carefulness.split.folds`) is who trains: the paper's split
+(3 participants with the red cup) or, for leave-one-participant-out, every
+participant of the pool but one. Per fold:
 
-None of these ever reads a test trial.
+* :func:`fold_data`: the labelled trials of the fold's participants (offline
+  steps and causal streams), from their own tables only;
+* :func:`select_and_fit`: every setting chosen by leave-one-participant-out
+  over the fold's training participants only (the SEDS objective and K by
+  the held-out conditional log-density; then, with the inner models, the
+  paper's eps and commitment, the LLR's commitment, the baselines'
+  regularisation, the transfer classifier's regularisation, calibration and
+  commitment, by the inner folds' causal predictions), then one SEDS model
+  per label fitted on all the fold's trials with the chosen K and objective.
+  The chosen values go to ``selection.json`` and are used from there; every
+  inner score goes to ``selection.csv``.
+
+Nothing here ever reads a trial of a participant the fold holds out.
 """
 
 from __future__ import annotations
 
 import hashlib
+import itertools
+import json
+import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import polars as pl
 
-from carefulness.belief import PaperClassifier, SequentialLLRClassifier
 from carefulness.config import get
-from carefulness.ds import SEDS, select_n_components_bic
+from carefulness.ds import SEDS
 from carefulness.errors import StageError
+from carefulness.io import atomic
 from carefulness.io.modelfile import save_model
 from carefulness.io.tables import concat_parquet, read_parquet, write_csv, write_parquet
-from carefulness.pipeline.replay import build_classifiers, trial_arrays, trial_labels
+from carefulness.pipeline.classify import (
+    ClassifierOutput,
+    Hyperparameters,
+    TrialInput,
+    balanced_accuracy,
+    inputs_from,
+    output_of,
+    run_classifiers,
+)
 from carefulness.progress import progress
-from carefulness.schema import TRIAL_KEY, TRIALS, names
-from carefulness.split import TRAIN, split_expr
+from carefulness.schema import STREAM, TRIAL_KEY, TRIALS, names
+from carefulness.split import Fold
 from carefulness.trial import LABELS
 
-__all__ = ["classifier_sweep", "fit_models", "model_selection", "train_set"]
+__all__ = ["fit_sedss", "fold_data", "select_and_fit"]
 
 
 def _data_sha256(*arrays: np.ndarray) -> str:
@@ -39,154 +61,203 @@ def _data_sha256(*arrays: np.ndarray) -> str:
     return h.hexdigest()
 
 
-def train_set(steps: list[Path], cfg: dict[str, Any], out: Path) -> int:
-    """The training split's steps (from the training participants' tables only).
-
-    Reading only the training participants' files keeps the models (and every
-    job that uses them) untouched when a test participant is added.
-    Returns the number of training trials.
-    """
-    df = concat_parquet(steps, required=names(TRIALS))
-    if df.height:
-        df = df.with_columns(split_expr(cfg)).filter(
-            (pl.col("split") == TRAIN) & pl.col("label").is_in(list(LABELS))
-        ).drop("split")
-    write_parquet(df, out)
-    return df.select(*TRIAL_KEY).unique().height if df.height else 0
+def _fold_filter(df: pl.DataFrame, fold: Fold) -> pl.DataFrame:
+    sel = pl.col("participant").is_in(list(fold.participants)) & pl.col("label").is_in(list(LABELS))
+    if fold.objects is not None:
+        sel = sel & pl.col("object").is_in(list(fold.objects))
+    if fold.name == "paper":  # the paper trains on handovers only; pick and place is its own test
+        sel = sel & (pl.col("task") == "handover")
+    return df.filter(sel)
 
 
-def fit_models(trials: str | Path, cfg: dict[str, Any], out_dir: str | Path) -> dict[str, Any]:
-    """Fit one SEDS model per label on the training split; write ``<out_dir>/<label>.json``.
+def fold_data(fold: Fold, steps: list[Path], streams: list[Path], out_steps: Path, out_stream: Path) -> int:
+    """The fold's training trials: offline steps and causal streams of its participants' labelled trials.
 
-    The training split comes from the config (:mod:`carefulness.split`); the
-    number of components and the objective from ``models``. Returns a dict of
-    per-label fit facts (also stored in each model file's provenance).
+    Reading only the training participants' tables keeps the fold (and every
+    job that uses it) untouched when another participant is added. Returns
+    the number of training trials.
 
     Raises:
         StageError: no training trial of a label.
     """
-    df = read_parquet(trials, names(TRIALS)).with_columns(split_expr(cfg))
-    train = df.filter((pl.col("split") == TRAIN) & pl.col("label").is_in(list(LABELS)))
+    st = concat_parquet(steps, required=names(TRIALS))
+    sm = concat_parquet(streams, required=names(STREAM))
+    st = _fold_filter(st, fold) if st.height else st
+    sm = _fold_filter(sm, fold) if sm.height else sm
+    for label in LABELS:
+        if st.height == 0 or st.filter(pl.col("label") == label).height == 0:
+            raise StageError(f"fold {fold.name}: no training trial with label {label!r} among participants "
+                             f"{', '.join(fold.participants) or '(none)'}"
+                             + (f" and objects {', '.join(fold.objects)}" if fold.objects else ""))
+    write_parquet(st, out_steps)
+    write_parquet(sm, out_stream)
+    return st.select(*TRIAL_KEY).unique().height
+
+
+def fit_sedss(train: pl.DataFrame, n_components: int, objective: str, seed: int, subsample: int) -> list[SEDS]:
+    """One SEDS model per label (LABELS order) on the offline steps ``train``, every ``subsample``-th sample of each trial."""
+    models = []
+    for label in LABELS:
+        d = train.filter((pl.col("label") == label) & ((pl.col("step") % subsample) == 0)).sort([*TRIAL_KEY, "step"])
+        X, Xd = d["x"].to_numpy()[:, None], d["xdot"].to_numpy()[:, None]
+        models.append(SEDS(n_components=n_components, objective=objective, random_state=seed).fit(X, Xd))
+    return models
+
+
+def _heldout_logdensity(models: list[SEDS], test: pl.DataFrame) -> tuple[float, int]:
+    total, n = 0.0, 0
+    for label, m in zip(LABELS, models):
+        d = test.filter(pl.col("label") == label)
+        if d.height:
+            total += float(np.sum(m.conditional_logpdf(d["x"].to_numpy()[:, None], d["xdot"].to_numpy()[:, None])))
+            n += d.height
+    return total, n
+
+
+def _truth(trials: list[TrialInput]) -> np.ndarray:
+    return np.array([LABELS.index(t.label) for t in trials])
+
+
+def _scores(out: Any, truth: np.ndarray) -> tuple[float, float]:
+    """(balanced accuracy of the final label, balanced share decided and right) of one classifier output."""
+    decided_right = np.where(out.decision_step >= 0, out.decision_label, -1)
+    return balanced_accuracy(out.final_label, truth), balanced_accuracy(decided_right, truth)
+
+
+def _grid(cfg: dict[str, Any], key: str) -> list[Any]:
+    return list(get(cfg, f"selection.{key}"))
+
+
+def select_and_fit(
+    fold: Fold, train_steps: Path, train_stream: Path, cfg: dict[str, Any], out_dir: Path
+) -> dict[str, Any]:
+    """Choose every setting by leave-one-participant-out over the fold's training participants; fit the models.
+
+    Writes ``<out_dir>/models/{not_careful,careful}.json``,
+    ``<out_dir>/selection.json`` (the chosen values) and
+    ``<out_dir>/selection.csv`` (every inner score). Returns the chosen values.
+    """
     out_dir = Path(out_dir)
+    steps = read_parquet(train_steps, names(TRIALS))
+    stream = read_parquet(train_stream, names(STREAM))
     seed = int(get(cfg, "seed"))
-    objective = get(cfg, "models.objective")
-    k_cfg = get(cfg, "models.n_components")
-    facts: dict[str, Any] = {}
-    with progress("fit", len(LABELS)) as bar:
-        for label in LABELS:
-            d = train.filter(pl.col("label") == label).sort([*TRIAL_KEY, "step"])
-            if d.height == 0:
-                raise StageError(
-                    f"no training trials with label {label!r}: check split.train in the config "
-                    f"(participants {get(cfg, 'split.train.participants')}, objects {get(cfg, 'split.train.objects')})",
-                    path=trials,
-                )
-            X = d["x"].to_numpy().reshape(-1, 1)
-            Xd = d["xdot"].to_numpy().reshape(-1, 1)
-            if k_cfg == "bic":
-                k, _table = select_n_components_bic(
-                    X, Xd, range(1, int(get(cfg, "models.max_components")) + 1), objective=objective,
-                    random_state=seed,
-                )
-            else:
-                k = int(k_cfg)
-            model = SEDS(n_components=k, objective=objective, random_state=seed).fit(X, Xd)
-            keys = sorted({f"{p}/{o}/{c}/{t}" for p, o, c, t in d.select(*TRIAL_KEY).iter_rows()})
-            provenance = {
-                "label": label,
-                "training_trials": keys,
-                "n_trials": len(keys),
-                "n_samples": int(X.shape[0]),
-                "data_sha256": _data_sha256(X, Xd),
-                "split": {"participants": get(cfg, "split.train.participants"),
-                          "objects": get(cfg, "split.train.objects")},
-                "synthetic": bool(d["synthetic"].any()),
-                "seed": seed,
-            }
-            save_model(model, out_dir / f"{label}.json", provenance=provenance)
-            facts[label] = {"n_components": k, "n_trials": len(keys), "n_samples": int(X.shape[0])}
-            bar.advance(f"{label}: K={k}")
-    return facts
-
-
-def model_selection(train: Path, cfg: dict[str, Any], out: Path) -> pl.DataFrame:
-    """Leave-one-participant-out on the training split: K and objective, by held-out fit.
-
-    For each objective and K in 1..``models.max_components``, fits each label's
-    model on all training participants but one and scores the held-out
-    participant's trials: velocity RMSE [m/s] of f(x) against xdot, and the
-    mean conditional log-density of xdot given x. Never touches the test set.
-    """
-    df = read_parquet(train, names(TRIALS))
-    seed = int(get(cfg, "seed"))
-    people = sorted(df["participant"].unique().to_list())
-    rows = []
-    k_max = int(get(cfg, "models.max_components"))
-    objectives = ("likelihood", "mse")
-    with progress("model selection", len(objectives) * k_max) as bar:
-        for objective in objectives:
-            for k in range(1, k_max + 1):
-                sq, ll, n = 0.0, 0.0, 0
-                for held in people:
-                    for label in LABELS:
-                        fit_d = df.filter((pl.col("participant") != held) & (pl.col("label") == label))
-                        test_d = df.filter((pl.col("participant") == held) & (pl.col("label") == label))
-                        if fit_d.height == 0 or test_d.height == 0:
-                            continue
-                        m = SEDS(n_components=k, objective=objective, random_state=seed).fit(
-                            fit_d["x"].to_numpy()[:, None], fit_d["xdot"].to_numpy()[:, None]
-                        )
-                        X, Y = test_d["x"].to_numpy()[:, None], test_d["xdot"].to_numpy()[:, None]
-                        sq += float(np.sum((m.velocity(X) - Y) ** 2))
-                        ll += float(np.sum(m.conditional_logpdf(X, Y)))
-                        n += X.shape[0]
-                rows.append({
-                    "objective": objective, "n_components": k, "n_heldout_samples": n,
-                    "heldout_velocity_rmse_m_s": round(float(np.sqrt(sq / max(n, 1))), 5),
-                    "heldout_mean_cond_loglik": round(ll / max(n, 1), 4),
-                })
-                bar.advance(f"{objective} K={k}")
-    frame = pl.DataFrame(rows)
-    write_csv(frame, out, float_precision=5)
-    return frame
-
-
-def classifier_sweep(models_dir: Path, train: Path, cfg: dict[str, Any], out: Path) -> pl.DataFrame:
-    """How the paper's ``eps`` and the LLR threshold behave, on the training split only.
-
-    For a grid of values around the config's, replays the training trials and
-    reports accuracy, the median decision step and how many trials reach a
-    confident belief (|b - 0.5| >= 0.45). This is the evidence behind the
-    config's values; it never looks at the test set.
-    """
-    models = build_classifiers(models_dir, train, cfg)["models"]
-    tr = read_parquet(train, names(TRIALS))
-    xs, xds, ts, ids = trial_arrays(tr)
-    y = np.array([LABELS.index(lab) for lab in trial_labels(tr, ids)])
+    sub = int(get(cfg, "models.subsample"))
     dt = float(get(cfg, "classifier.dt"))
-    rows = []
-    eps0 = float(get(cfg, "classifier.eps"))
-    for eps in sorted({eps0, *(eps0 * f for f in (0.1, 0.3, 3.0, 10.0, 30.0, 100.0))}):
-        r = PaperClassifier(models, eps=eps, dt=dt).replay_batch(xs, xds, times=ts)
-        conf = np.abs(r.proba[:, :, 1] - 0.5) >= 0.45
-        reached = conf.any(axis=1)
-        rows.append({
-            "classifier": "paper", "parameter": "eps", "value": round(eps, 6),
-            "accuracy": round(float(np.mean(r.final_label == y)), 4),
-            "median_decision_step": float(np.median(r.decision_step)),
-            "frac_confident": round(float(reached.mean()), 4),
+    ct = float(get(cfg, "classifier.llr_correlation_time_s"))
+    people = sorted(steps["participant"].unique().to_list())
+    rows: list[dict[str, Any]] = []
+    grid_sedss = list(itertools.product(_grid(cfg, "objective"), _grid(cfg, "n_components")))
+    # 1. SEDS objective and K: held-out conditional log-density, pooled over the inner folds
+    inner_models: dict[tuple[str, int, str], list[SEDS]] = {}
+    with progress(f"select {fold.name}", len(grid_sedss) * max(1, len(people))) as bar:
+        for objective, k in grid_sedss:
+            tot, n = 0.0, 0
+            for h in people if len(people) > 1 else []:
+                ms = fit_sedss(steps.filter(pl.col("participant") != h), int(k), objective, seed, sub)
+                inner_models[(objective, int(k), h)] = ms
+                a, b = _heldout_logdensity(ms, steps.filter(pl.col("participant") == h))
+                tot, n = tot + a, n + b
+                bar.advance(f"{objective} K={k} without {h}")
+            rows.append({"fold": fold.name, "setting": "objective, n_components", "value": f"{objective}, {k}",
+                         "score": "heldout_mean_cond_logdensity", "result": tot / n if n else math.nan})
+    scored = [r for r in rows if np.isfinite(r["result"])]
+    if scored:
+        best = max(scored, key=lambda r: r["result"])  # ties: the first (grid order)
+        objective, k = best["value"].split(", ")[0], int(best["value"].split(", ")[1])
+    else:  # a single training participant: nothing to hold out
+        objective, k = str(_grid(cfg, "objective")[0]), int(_grid(cfg, "n_components")[0])
+    first = {key: _grid(cfg, key)[0] for key in ("eps", "paper_commit", "llr_commit", "baseline_C", "baseline_commit",
+                                                  "transfer_C", "transfer_calibration", "transfer_commit")}
+    hp = Hyperparameters(n_components=k, **first)  # kept only without inner folds (a single participant)
+    # 2. classifier settings: the inner folds' causal predictions with the chosen models
+    inner = []
+    for h in people if len(people) > 1 else []:
+        tr = inputs_from(stream.filter(pl.col("participant") != h), "causal")
+        te = inputs_from(stream.filter(pl.col("participant") == h), "causal")
+        if te:
+            inner.append((inner_models[(objective, k, h)], tr, te))
+    truth = np.concatenate([_truth(te) for _, _, te in inner]) if inner else np.zeros(0)
+
+    def pooled(which: str, **changes: Any) -> Any:
+        """One classifier over every inner fold, with ``hp`` changed by ``changes``: concatenated outputs."""
+        outs = [run_classifiers(ms, Hyperparameters(**{**hp.as_dict(), **changes}), tr, te, dt=dt,
+                                correlation_time_s=ct, which=(which,))[which] for ms, tr, te in inner]
+        return outs
+
+    def cat(outs: list[Any], field_: str) -> np.ndarray:
+        return np.concatenate([getattr(o, field_) for o in outs])
+
+    def choose(which: str, key: str, values: list[Any], score: int, fixed: dict[str, Any]) -> Any:
+        """The value of ``key`` (among ``values``) with the best pooled inner score; the classifier is run once
+        per value, or once in all when ``key`` is its commitment threshold (decisions are re-derived)."""
+        results = []
+        base = pooled(which, **fixed) if key.endswith("_commit") else None
+        for v in values:
+            if base is not None:
+                outs = [output_of(o.p, float(v)) for o in base]
+            else:
+                outs = pooled(which, **{**fixed, key: v})
+            o = ClassifierOutput(p=[], final_label=cat(outs, "final_label"), decision_step=cat(outs, "decision_step"),
+                                 decision_label=cat(outs, "decision_label"), decision_p=cat(outs, "decision_p"),
+                                 lock_in=cat(outs, "lock_in"))
+            s_ = _scores(o, truth)[score]
+            results.append((v, s_))
+            rows.append({"fold": fold.name, "setting": key, "value": str(v),
+                         "score": ("balanced_accuracy_at_end", "balanced_decided_and_right")[score], "result": s_})
+        return max(results, key=lambda r: r[1])[0] if results else values[0]
+
+    if inner:
+        with progress(f"select classifiers {fold.name}", 6) as bar:
+            eps = choose("paper", "eps", _grid(cfg, "eps"), 0, {})
+            paper_commit = choose("paper", "paper_commit", _grid(cfg, "paper_commit"), 1, {"eps": eps})
+            bar.advance(f"paper: eps {eps}, commit {paper_commit}")
+            llr_commit = choose("llr", "llr_commit", _grid(cfg, "llr_commit"), 1, {})
+            bar.advance(f"llr: commit {llr_commit}")
+            baseline_C = choose("baseline", "baseline_C", _grid(cfg, "baseline_C"), 0, {})
+            baseline_commit = choose("baseline", "baseline_commit", _grid(cfg, "baseline_commit"), 1,
+                                     {"baseline_C": baseline_C})
+            bar.advance(f"baseline: C {baseline_C}, commit {baseline_commit}")
+            best_tc, best_s = None, -1.0
+            for cal in _grid(cfg, "transfer_calibration"):
+                c = choose("transfer", "transfer_C", _grid(cfg, "transfer_C"), 0, {"transfer_calibration": cal})
+                s = next(r["result"] for r in reversed(rows) if r["setting"] == "transfer_C" and r["value"] == str(c))
+                rows.append({"fold": fold.name, "setting": "transfer_calibration", "value": str(cal),
+                             "score": "balanced_accuracy_at_end", "result": s})
+                if s > best_s + 1e-12:
+                    best_tc, best_s = (c, cal), s
+            bar.advance(f"transfer: C {best_tc[0]}, calibration {best_tc[1]}")
+            transfer_commit = choose("transfer", "transfer_commit", _grid(cfg, "transfer_commit"), 1,
+                                     {"transfer_C": best_tc[0], "transfer_calibration": best_tc[1]})
+            bar.advance(f"transfer: commit {transfer_commit}")
+        hp = Hyperparameters(n_components=k, eps=float(eps), paper_commit=float(paper_commit),
+                             llr_commit=float(llr_commit), baseline_C=float(baseline_C),
+                             baseline_commit=float(baseline_commit), transfer_C=float(best_tc[0]),
+                             transfer_calibration=str(best_tc[1]), transfer_commit=float(transfer_commit))
+    # 3. the fold's models, on all its trials
+    models = fit_sedss(steps, k, objective, seed, sub)
+    for label, m in zip(LABELS, models):
+        d = steps.filter(pl.col("label") == label)
+        keys = sorted({f"{p}/{o}/{c}/{t}" for p, o, c, t in d.select(*TRIAL_KEY).unique().iter_rows()})
+        dd = d.filter((pl.col("step") % sub) == 0).sort([*TRIAL_KEY, "step"])
+        save_model(m, out_dir / "models" / f"{label}.json", provenance={
+            "label": label, "fold": fold.name, "training_trials": keys, "n_trials": len(keys),
+            "n_samples": dd.height, "subsample": sub,
+            "data_sha256": _data_sha256(dd["x"].to_numpy(), dd["xdot"].to_numpy()),
+            "participants": list(fold.participants), "objects": None if fold.objects is None else list(fold.objects),
+            "synthetic": bool(d["synthetic"].any()), "seed": seed,
         })
-    th0 = float(get(cfg, "classifier.llr_threshold"))
-    for th in sorted({th0, 1.0, 2.3, 6.9, 9.2}):
-        r = SequentialLLRClassifier(models, threshold=th, dt=dt,
-                                    correlation_time_s=float(get(cfg, "classifier.llr_correlation_time_s"))
-                                    ).replay_batch(xs, xds, times=ts)
-        rows.append({
-            "classifier": "llr", "parameter": "threshold", "value": round(th, 6),
-            "accuracy": round(float(np.mean(r.final_label == y)), 4),
-            "median_decision_step": float(np.median(r.decision_step)),
-            "frac_confident": round(float(np.mean(r.committed)), 4),
-        })
-    frame = pl.DataFrame(rows)
-    write_csv(frame, out, float_precision=4)
-    return frame
+    chosen = {"fold": fold.name, "participants": list(fold.participants),
+              "objects": None if fold.objects is None else list(fold.objects), "objective": objective,
+              "selected_by": "leave-one-participant-out over the fold's training participants"
+                             if len(people) > 1 else "the grids' first values (a single training participant)",
+              # a setting whose grid holds a single value is set by the config, not chosen
+              "set_not_chosen": sorted(k for k in ("objective", "n_components", "eps", "paper_commit", "llr_commit",
+                                                   "baseline_C", "baseline_commit", "transfer_C",
+                                                   "transfer_calibration", "transfer_commit")
+                                       if len(_grid(cfg, k)) == 1),
+              **hp.as_dict()}
+    atomic.write_text(out_dir / "selection.json", json.dumps(chosen, indent=2, sort_keys=True) + "\n")
+    write_csv(pl.DataFrame(rows, schema={"fold": pl.String, "setting": pl.String, "value": pl.String,
+                                         "score": pl.String, "result": pl.Float64}),
+              out_dir / "selection.csv", float_precision=4)
+    return chosen

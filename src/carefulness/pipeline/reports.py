@@ -8,6 +8,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 from typing import Any
 
@@ -29,10 +30,10 @@ from carefulness.io.tables import (
     write_text,
 )
 from carefulness.report import summary as summary_text
-from carefulness.report import tables
+from carefulness.report import scores, tables
 from carefulness.report.reality import reality_markdown, reality_table
-from carefulness.schema import PREDICTIONS, SUMMARY, TRIAL_KEY, TRIALS, names
-from carefulness.split import TRAIN, split_expr
+from carefulness.schema import ANTICIPATION, PREDICTIONS, SUMMARY, TRIAL_KEY, TRIALS, names
+from carefulness.split import split_expr
 from carefulness.trial import LABELS
 
 __all__ = ["classifier_report", "fig2", "fig4", "load_replays", "read_predictions", "reality", "robot_report", "summary"]
@@ -49,12 +50,11 @@ def fig2(summary_path: Path, cfg: dict[str, Any], out: Path, table: Path | None 
 
 
 def fig4(trials: Path, summary_path: Path, models: Path, cfg: dict[str, Any], out: Path) -> None:
-    """Fig. 4 (the training demonstrations in (x, xdot) with the learned models) as ``<out>.png/.svg``."""
+    """Fig. 4 (the paper's fold's training demonstrations in (x, xdot) with its models) as ``<out>.png/.svg``."""
     summ = read_parquet(summary_path, names(SUMMARY))
     synthetic = bool(summ["synthetic"].any())
     fitted = {label: load_model(Path(models) / f"{label}.json") for label in LABELS}
-    steps = read_parquet(trials, names(TRIALS)).with_columns(split_expr(cfg))
-    steps = steps.filter((pl.col("split") == TRAIN) & pl.col("label").is_in(list(LABELS)))
+    steps = read_parquet(trials, names(TRIALS)).filter(pl.col("label").is_in(list(LABELS)))
     motion_figures.fig4(steps, fitted, out, synthetic)
 
 
@@ -77,33 +77,50 @@ def load_replays(replay_dirs: list[Path]) -> dict[tuple[str, str, str, str], pl.
 
 
 def read_predictions(paths: list[Path]) -> pl.DataFrame:
-    """The per-participant prediction tables as one frame, sorted by trial and classifier."""
+    """The per-participant prediction tables as one frame, sorted by trial, fold, mode and classifier."""
     return concat_parquet(paths, empty=empty_frame(PREDICTIONS), required=names(PREDICTIONS)).sort(
-        [*TRIAL_KEY, "classifier"]
+        [*TRIAL_KEY, "fold", "mode", "classifier"]
     )
 
 
-def classifier_report(predictions: list[Path], replay_dirs: list[Path], out_dir: Path) -> dict[str, Any]:
-    """Fig. 5, Fig. 6, the anticipation curve, group tables and predictions.csv under ``out_dir``."""
+def classifier_report(
+    predictions: list[Path], anticipation: list[Path], replay_dirs: list[Path], folds: list[Path], cfg: dict[str, Any],
+    out_dir: Path,
+) -> dict[str, Any]:
+    """Every classifier table and figure under ``out_dir``: predictions.csv, headline, Fig. 5, Fig. 6, anticipation, ...
+
+    ``folds``: every fold folder (their ``selection.json`` and ``selection.csv``).
+    """
     out_dir = Path(out_dir)
     pred = read_predictions(predictions)
     synthetic = bool(pred["synthetic"].any()) if pred.height else False
+    ant = concat_parquet(anticipation, empty=empty_frame(ANTICIPATION), required=names(ANTICIPATION))
     replays = load_replays(replay_dirs)
+    early_s = float(get(cfg, "evaluation.early_s"))
     write_csv(pred, out_dir / "predictions.csv")
+    write_csv(scores.headline(pred, early_s, int(get(cfg, "evaluation.bootstrap")), int(get(cfg, "seed"))),
+              out_dir / "headline.csv", float_precision=4)
     write_csv(pl.DataFrame(tables.confusion_rows(pred)), out_dir / "confusion.csv")
     write_text(out_dir / "confusion.md", tables.confusion_markdown(pred, synthetic))
     belief_figures.confusion_figure(pred, out_dir / "figures" / "fig6_confusion", synthetic)
     belief_figures.fig5(replays, pred, out_dir / "figures" / "fig5_beliefs", synthetic)
-    curve = tables.anticipation(replays, pred)
+    curve = scores.curve(ant)
     write_csv(curve, out_dir / "anticipation.csv")
     belief_figures.anticipation_figure(curve, out_dir / "figures" / "anticipation", synthetic)
-    scores, reliability = tables.calibration_table(pred)
-    write_csv(scores, out_dir / "calibration.csv")
+    cal, reliability = tables.calibration_table(pred)
+    write_csv(cal, out_dir / "calibration.csv")
     write_csv(reliability, out_dir / "reliability.csv")
     write_csv(tables.decision_table(pred), out_dir / "decisions.csv")
-    write_csv(tables.group_table(pred, "participant"), out_dir / "by_participant.csv")
-    write_csv(tables.group_table(pred, "object"), out_dir / "by_object.csv")
-    return {"n_trials": pred.height // 3, "synthetic": synthetic}
+    write_csv(scores.by_group(pred, "participant"), out_dir / "by_participant.csv")
+    write_csv(scores.by_group(pred, "object"), out_dir / "by_object.csv")
+    chosen = [json.loads((Path(f) / "selection.json").read_text(encoding="utf-8")) for f in sorted(folds)]
+    write_csv(pl.DataFrame([{k: (", ".join(v) if isinstance(v, list) else v) for k, v in c.items()} for c in chosen]),
+              out_dir / "hyperparameters.csv")
+    write_csv(concat_parquet([], empty=pl.DataFrame()) if not folds else
+              pl.concat([read_csv(Path(f) / "selection.csv") for f in sorted(folds)], how="vertical"),
+              out_dir / "selection.csv", float_precision=4)
+    n_trials = pred.select(*TRIAL_KEY).unique().height if pred.height else 0
+    return {"n_trials": n_trials, "synthetic": synthetic}
 
 
 def robot_report(
@@ -130,15 +147,15 @@ def robot_report(
     return {"synthetic": synthetic, "n_trials": outc.height}
 
 
-def summary(results: Path, logs: str, out: Path) -> None:
-    """``summary.md``: every headline number of the paper beside ours (reads the report tables)."""
+def summary(results: Path, logs: str, cfg: dict[str, Any], out: Path) -> None:
+    """``summary.md``: every headline number of the paper beside ours (reads the report tables and the paper fold's models)."""
     results = Path(results)
     rep = results / "report"
     pred = read_csv(rep / "predictions.csv", names(PREDICTIONS), schema_overrides=polars_schema(PREDICTIONS))
     synthetic = bool(pred["synthetic"].any()) if pred.height else False
     models = {}
     for label in LABELS:
-        doc = read_provenance(results / "models" / f"{label}.json")
+        doc = read_provenance(results / "folds" / "paper" / "models" / f"{label}.json")
         prov = doc.get("provenance", {})
         models[label] = {
             "n_components": doc["estimator_params"]["n_components"],
@@ -146,25 +163,25 @@ def summary(results: Path, logs: str, out: Path) -> None:
             "n_trials": prov.get("n_trials"),
             "n_samples": prov.get("n_samples"),
         }
-    decisions = (
-        pred.group_by("classifier")
-        .agg(pl.col("decision_step").median().alias("median_step"),
-             pl.col("decision_time_s").median().alias("median_time_s"))
-        .sort("classifier")
-    )
     rejected = read_csv(results / "ingest" / "rejected.tsv", separator="\t", infer_schema=False)
+    trials = pred.select(*TRIAL_KEY, "true_label").unique()
+    unlabelled = sorted("/".join(r[:4]) for r in trials.filter(pl.col("true_label").is_null()).iter_rows())
     text = summary_text.summary_markdown(
         synthetic=synthetic,
         data_source=f"{'the synthetic demo cohort in ' if synthetic else ''}{logs}/",
-        n_trials=pred.height // 3,
+        n_trials=trials.height,
         n_rejected=rejected.height,
+        unlabelled=unlabelled,
         fig2=read_csv(rep / "fig2_duration_speed.csv"),
         pred=pred,
+        headline=read_csv(rep / "headline.csv"),
+        hyperparameters=read_csv(rep / "hyperparameters.csv"),
         table1=read_csv(rep / "table1.csv"),
         outcomes=read_csv(rep / "outcomes.csv"),
         anticipation_=read_csv(rep / "anticipation.csv"),
         models=models,
-        decisions=decisions,
+        decisions=read_csv(rep / "decisions.csv"),
+        early_s=float(get(cfg, "evaluation.early_s")),
         calibration=read_csv(rep / "calibration.csv"),
     )
     reality_csv = rep / "reality.csv"

@@ -46,13 +46,22 @@ def cup_position(final_xy: np.ndarray, task: str, cfg: dict[str, Any]) -> tuple[
 
 
 def trial_decisions(pred: pl.DataFrame, obj: str, condition: str, trial: str) -> tuple[pl.DataFrame, dict[str, dict[str, Any]]]:
-    """One trial's prediction rows and its decisions by classifier (for the recordings)."""
-    mine = pred.filter((pl.col("object") == obj) & (pl.col("condition") == condition) & (pl.col("trial") == trial))
+    """One trial's causal prediction rows of the paper's fold, and its decisions by classifier (for the recordings).
+
+    Per classifier: ``label`` (the label after the motion's end), ``decided``,
+    ``decision_label``, ``decision_time_s`` [s since the recording's start]
+    and ``decision_p`` (P(careful) when it committed).
+    """
+    mine = pred.filter((pl.col("object") == obj) & (pl.col("condition") == condition) & (pl.col("trial") == trial)
+                       & (pl.col("fold") == "paper") & (pl.col("mode") == "causal"))
     decisions = {
         r["classifier"]: {
             "label": r["predicted_label"],
+            "decided": r["decided"],
+            "decision_label": r["decision_label"],
             "decision_step": r["decision_step"],
             "decision_time_s": r["decision_time_s"],
+            "decision_p": r["decision_p"],
         }
         for r in mine.iter_rows(named=True)
     }
@@ -86,22 +95,24 @@ def robot_participant(
             p, o, c, t = replay_dir.name, f.parent.parent.name, f.parent.name, f.stem
             steps = read_parquet(f)
             mine, decisions = trial_decisions(pred, o, c, t)
-            decided = decisions.get(chooser, {}).get("label")
-            # A tie (no label) is handled carefully: the safe default for a robot.
-            mode = "not_careful" if decided == "not_careful" else "careful"
+            mine_d = decisions.get(chooser, {})
+            # The robot acts on the causal decision when it is announced; undecided, it is careful (the safe
+            # default) and starts when the motion ends.
+            decided = bool(mine_d.get("decided"))
+            mode = "not_careful" if decided and mine_d.get("decision_label") == "not_careful" else "careful"
+            t_start = float(mine_d["decision_time_s"]) if decided else float(steps["t"][-1])
             task = str(steps["task"][0])
             final_xy = np.array([steps["px"][-1], steps["py"][-1]])
             cup = cup_position(final_xy, task, cfg)
             res = simulate_pick_place(modes[mode], fills[c], cup, place, task_params=task_params,
                                       record_every=record_every, with_track=True)
-            t_end = float(steps["t"][-1])
             record_trial(
                 rrd_dir / o / c / f"{t}.rrd",
                 trial_key=f"{p}/{o}/{c}/{t}",
                 steps=steps,
                 decisions=decisions,
                 synthetic=bool(steps["synthetic"][0]),
-                robot=RobotTrack.from_track(res.track, time_offset_s=t_end) if res.track is not None else None,
+                robot=RobotTrack.from_track(res.track, time_offset_s=t_start) if res.track is not None else None,
             )
             summary = res.summary()
             bar.advance(f"{p}/{o}/{c}/{t}: {mode}, spilled {res.spilled_fraction:.2f}, "
@@ -112,8 +123,8 @@ def robot_participant(
                     "synthetic": bool(steps["synthetic"][0]),
                     "split": mine["split"][0] if mine.height else "",
                     "true_label": mine["true_label"][0] if mine.height else None,
-                    "classifier": chooser, "mode": mode,
-                    "decision_time_s": decisions.get(chooser, {}).get("decision_time_s"),
+                    "classifier": chooser, "mode": mode, "decided": decided,
+                    "robot_start_s": t_start,
                     "cup_x": cup[0], "cup_y": cup[1],
                     **{k: summary[k] for k in ROBOT_OUTCOME_FIELDS},
                 }

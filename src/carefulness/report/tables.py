@@ -13,29 +13,49 @@ from typing import Any
 import numpy as np
 import polars as pl
 
-from carefulness.belief import BatchResult, anticipation_curve, brier_score, reliability_table
+from carefulness.belief import brier_score, reliability_table
 from carefulness.trial import LABELS
 
+#: Every classifier's name in reports, in report order.
 CLASSIFIER_NAMES = {
     "paper": "paper Eq. 3 (belief adaptation)",
     "llr": "sequential likelihood ratio",
-    "baseline": "prefix-feature logistic regression",
+    "baseline": "1-D prefix-feature logistic regression",
+    "transfer": "3-D prefix features, calibrated per participant",
+    "majority": "majority class",
+    "elapsed_threshold": "recording length so far (threshold)",
+    "peak_speed_threshold": "peak speed so far (threshold)",
 }
+#: The classifiers of the confusion matrices and Fig. 5 / Fig. 6 (the models' and the transfer classifier).
+MAIN_CLASSIFIERS = ("paper", "llr", "baseline", "transfer")
 
-
-SPLIT_NAMES = {"train": "training set", "test": "test set", "pick-place": "pick and place"}
+#: Sets of the paper's fold, and the leave-one-participant-out set.
+SPLIT_NAMES = {"train": "training set", "test": "test set", "pick-place": "pick and place",
+               "lopo": "leave-one-participant-out"}
 
 
 ROW_NAMES = {"not_careful": "empty (not careful)", "careful": "full (careful)"}
 
 
-def confusion(pred: pl.DataFrame, classifier: str, split: str) -> tuple[np.ndarray, np.ndarray]:
+def _fold_of(split: str) -> str:
+    """The fold a set is reported from: leave-one-participant-out for ``lopo``, else the paper's."""
+    return "lopo" if split == "lopo" else "paper"
+
+
+def select(pred: pl.DataFrame, classifier: str, split: str, mode: str = "causal") -> pl.DataFrame:
+    """One classifier's rows on one set (from its fold, :func:`_fold_of`) in one mode."""
+    return pred.filter((pl.col("classifier") == classifier) & (pl.col("split") == split)
+                       & (pl.col("fold") == _fold_of(split)) & (pl.col("mode") == mode))
+
+
+def confusion(pred: pl.DataFrame, classifier: str, split: str, mode: str = "causal") -> tuple[np.ndarray, np.ndarray]:
     """Counts (2, 2) and row-normalised rates (2, 2): rows true, columns predicted (LABELS order).
 
-    A trial whose prediction is a tie counts in neither column (its row sum is
-    then below the row's trial count; the counts show it).
+    The label after the motion's last step. A trial whose prediction is a tie
+    counts in neither column (its row sum is then below the row's trial
+    count; the counts show it).
     """
-    d = pred.filter((pl.col("classifier") == classifier) & (pl.col("split") == split))
+    d = select(pred, classifier, split, mode)
     counts = np.zeros((2, 2), dtype=np.int64)
     for true, p in d.select("true_label", "predicted_label").iter_rows():
         if true in LABELS and p in LABELS:
@@ -46,18 +66,16 @@ def confusion(pred: pl.DataFrame, classifier: str, split: str) -> tuple[np.ndarr
     return counts, rates
 
 
-def accuracy(pred: pl.DataFrame, classifier: str, split: str) -> tuple[int, int]:
-    """(correct, trials) of one classifier on one split's labelled trials; a tie (no label) counts as wrong."""
-    d = pred.filter(
-        (pl.col("classifier") == classifier) & (pl.col("split") == split) & pl.col("true_label").is_in(list(LABELS))
-    )
+def accuracy(pred: pl.DataFrame, classifier: str, split: str, mode: str = "causal") -> tuple[int, int]:
+    """(correct, trials) of one classifier on one set's labelled trials; a tie (no label) counts as wrong."""
+    d = select(pred, classifier, split, mode).filter(pl.col("true_label").is_in(list(LABELS)))
     return int((d["predicted_label"] == d["true_label"]).sum()), d.height
 
 
 def confusion_rows(pred: pl.DataFrame) -> list[dict[str, Any]]:
     """Every (classifier, split) confusion matrix as long-format rows."""
     rows = []
-    for clf in CLASSIFIER_NAMES:
+    for clf in MAIN_CLASSIFIERS:
         for split in SPLIT_NAMES:
             counts, rates = confusion(pred, clf, split)
             for i, true in enumerate(LABELS):
@@ -80,8 +98,12 @@ def confusion_markdown(pred: pl.DataFrame, synthetic: bool, paper: dict[str, Any
     out = ["# Fig. 6: confusion matrices", ""]
     if synthetic:
         out += ["**Data: the SYNTHETIC demo cohort, not real captures.**", ""]
-    out += ["Rows: true condition; columns: predicted label; each cell: rate (count).", ""]
-    for clf, cname in CLASSIFIER_NAMES.items():
+    out += ["Causal replay: the label after the motion's last step. Rows: true condition; columns: predicted "
+            "label; each cell: rate (count). Training, test and pick and place: the paper's split; "
+            "leave-one-participant-out: every handover trial, by models and classifiers that never saw its participant.",
+            ""]
+    for clf in MAIN_CLASSIFIERS:
+        cname = CLASSIFIER_NAMES[clf]
         for split, sname in SPLIT_NAMES.items():
             counts, rates = confusion(pred, clf, split)
             ok, n = accuracy(pred, clf, split)
@@ -99,77 +121,16 @@ def confusion_markdown(pred: pl.DataFrame, synthetic: bool, paper: dict[str, Any
     return "\n".join(out) + "\n"
 
 
-def anticipation(replays: dict[tuple[str, str, str, str], pl.DataFrame], pred: pl.DataFrame, step_s: float = 0.1) -> pl.DataFrame:
-    """Accuracy against observed time since onset, every classifier, per split.
-
-    Uses :func:`carefulness.belief.anticipation_curve` on the per-step labels
-    stored in the replays. Returns a polars frame: split, t_s, n_trials,
-    n_still_moving and one accuracy column per classifier.
-    """
-
-    pp = pred.filter(pl.col("classifier") == "paper")
-    out = []
-    for split in SPLIT_NAMES:
-        keys = sorted(
-            (r["participant"], r["object"], r["condition"], r["trial"])
-            for r in pp.filter((pl.col("split") == split) & pl.col("true_label").is_in(list(LABELS))).iter_rows(named=True)
-        )
-        keys = [k for k in keys if k in replays]
-        if not keys:
-            continue
-        lens = np.array([replays[k].height for k in keys], dtype=np.int64)
-        tmax = int(lens.max())
-        TT = np.full((len(keys), tmax), np.nan)
-        mask = np.zeros((len(keys), tmax), dtype=bool)
-        for i, k in enumerate(keys):
-            TT[i, : lens[i]] = replays[k]["t"].to_numpy()
-            mask[i, : lens[i]] = True
-        results = {}
-        for clf in CLASSIFIER_NAMES:
-            lab = np.full((len(keys), tmax), -1, dtype=np.int8)
-            for i, k in enumerate(keys):
-                lab[i, : lens[i]] = replays[k][f"label_{clf}"].to_numpy()
-            zeros = np.zeros(len(keys))
-            results[clf] = BatchResult(
-                classifier=clf, labels=LABELS, lengths=lens, mask=mask, time=TT,
-                proba=np.zeros((len(keys), tmax, 2)), label=lab,
-                final_label=lab[np.arange(len(keys)), lens - 1].astype(np.int64),
-                final_proba=np.zeros((len(keys), 2)), decision_step=zeros.astype(np.int64), decision_time=zeros,
-            )
-        label_of = {(r["participant"], r["object"], r["condition"], r["trial"]): r["true_label"]
-                    for r in pp.iter_rows(named=True)}
-        truth = [label_of[k] for k in keys]
-        curve = anticipation_curve(results, truth, step_s=step_s)
-        for row in curve.rows():
-            out.append({"split": split, "n_trials": len(keys), **row})
-    frame = pl.DataFrame(out)
-    if frame.height:
-        frame = frame.with_columns(pl.col("t_s").round(3), *(pl.col(c).round(4) for c in CLASSIFIER_NAMES))
-    return frame
-
-
-def group_table(pred: pl.DataFrame, by: str) -> pl.DataFrame:
-    """Accuracy, trials and median decision time per ``by`` (participant or object), classifier and split."""
-    d = pred.filter(pl.col("true_label").is_in(list(LABELS)))
-    return (
-        d.group_by([by, "split", "classifier"])
-        .agg(
-            pl.len().alias("n_trials"),
-            # eq_missing: a tie (no predicted label) counts as wrong, not as missing.
-            pl.col("predicted_label").eq_missing(pl.col("true_label")).mean().round(4).alias("accuracy"),
-            pl.col("decision_time_s").median().round(4).alias("median_decision_time_s"),
-        )
-        .sort([by, "split", "classifier"])
-    )
-
-
 #: Paper Table I (pick and place, 4 new participants, a new cup, 10 trials per condition).
 PAPER_TABLE_I = {("not_careful", "not_careful"): 0.80, ("not_careful", "careful"): 0.20,
                  ("careful", "not_careful"): 0.07, ("careful", "careful"): 0.93}
 
 
 def table_i(pred: pl.DataFrame, classifier: str, synthetic: bool) -> tuple[pl.DataFrame, str]:
-    """Table I: the pick-and-place confusion matrix beside the paper's figures (CSV frame, Markdown)."""
+    """Table I: the pick-and-place confusion matrix beside the paper's figures (CSV frame, Markdown).
+
+    The paper's fold, causal replay, the label after the motion's last step.
+    """
     counts, rates = confusion(pred, classifier, "pick-place")
     rows = []
     for i, true in enumerate(LABELS):
@@ -180,8 +141,8 @@ def table_i(pred: pl.DataFrame, classifier: str, synthetic: bool) -> tuple[pl.Da
     md = ["# Table I: pick and place", ""]
     if synthetic:
         md += ["**Data: the SYNTHETIC demo cohort, not real captures.**", ""]
-    md += [f"Classifier: {CLASSIFIER_NAMES[classifier]}. Rows true condition, columns predicted; "
-           "ours: rate (count) | paper.", "",
+    md += [f"Classifier: {CLASSIFIER_NAMES[classifier]}, causal replay, the label after the motion's last step. "
+           "Rows true condition, columns predicted; ours: rate (count) | paper.", "",
            "| true \\ predicted | not careful | careful |", "|---|---|---|"]
     for i, true in enumerate(LABELS):
         cells = [f"{rates[i, j]:.2f} ({counts[i, j]}) \\| {PAPER_TABLE_I[(true, LABELS[j])]:.2f}" for j in range(2)]
@@ -224,50 +185,53 @@ def outcome_markdown(table: pl.DataFrame, synthetic: bool) -> str:
 
 
 def calibration_table(pred: pl.DataFrame, n_bins: int = 5) -> tuple[pl.DataFrame, pl.DataFrame]:
-    """Brier score of the final P(careful) per classifier and split, and a reliability table.
+    """Brier score of the final P(careful) per classifier, set and mode, and a reliability table.
 
     For the paper's classifier the "probability" is its final belief b_careful.
     Returns (scores, reliability) polars frames.
     """
-
     scores, rel = [], []
     for clf in CLASSIFIER_NAMES:
         for split in SPLIT_NAMES:
-            d = pred.filter((pl.col("classifier") == clf) & (pl.col("split") == split)
-                            & pl.col("true_label").is_in(list(LABELS)))
-            if d.height == 0:
-                continue
-            p = d["p_careful"].to_numpy()
-            y = d["true_label"].to_list()
-            scores.append({"classifier": clf, "split": split, "n_trials": d.height,
-                           "brier": round(brier_score(p, y), 4),
-                           "mean_p_careful_when_full": round(float(p[np.array(y) == "careful"].mean()), 4)
-                           if "careful" in y else None,
-                           "mean_p_careful_when_empty": round(float(p[np.array(y) == "not_careful"].mean()), 4)
-                           if "not_careful" in y else None})
-            for row in reliability_table(p, y, n_bins=n_bins):
-                rel.append({"classifier": clf, "split": split,
-                            **{k: (round(float(v), 4) if isinstance(v, float) and np.isfinite(v) else
-                                   (None if isinstance(v, float) else v)) for k, v in row.items()}})
+            for mode in ("causal", "offline"):
+                d = select(pred, clf, split, mode).filter(pl.col("true_label").is_in(list(LABELS)))
+                if d.height == 0:
+                    continue
+                p = d["p_careful"].to_numpy()
+                y = d["true_label"].to_list()
+                scores.append({"classifier": clf, "split": split, "mode": mode, "n_trials": d.height,
+                               "brier": round(brier_score(p, y), 4),
+                               "mean_p_careful_when_full": round(float(p[np.array(y) == "careful"].mean()), 4)
+                               if "careful" in y else None,
+                               "mean_p_careful_when_empty": round(float(p[np.array(y) == "not_careful"].mean()), 4)
+                               if "not_careful" in y else None})
+                for row in reliability_table(p, y, n_bins=n_bins):
+                    rel.append({"classifier": clf, "split": split, "mode": mode,
+                                **{k: (round(float(v), 4) if isinstance(v, float) and np.isfinite(v) else
+                                       (None if isinstance(v, float) else v)) for k, v in row.items()}})
     return pl.DataFrame(scores), pl.DataFrame(rel)
 
 
 def decision_table(pred: pl.DataFrame) -> pl.DataFrame:
-    """How early each classifier commits: decision step and time quantiles per classifier and split."""
+    """When each classifier commits, per fold, mode, classifier and set: share decided, and when.
+
+    Causal decisions are announced at the step the commitment rule fires;
+    ``lock_in_*`` is the hindsight step after which the label never changes
+    (what an offline analysis would call the decision).
+    """
     d = pred.filter(pl.col("true_label").is_in(list(LABELS)))
     return (
-        d.group_by(["classifier", "split"])
+        d.group_by(["fold", "mode", "classifier", "split"])
         .agg(
             pl.len().alias("n_trials"),
-            (pl.col("decision_step") == 0).mean().round(4).alias("frac_decided_at_first_step"),
-            (pl.col("decision_step") < 5).mean().round(4).alias("frac_decided_within_5_steps"),
-            pl.col("decision_step").quantile(0.25, "nearest").alias("decision_step_p25"),
-            pl.col("decision_step").median().alias("decision_step_median"),
-            pl.col("decision_step").quantile(0.75, "nearest").alias("decision_step_p75"),
+            pl.col("decided").mean().round(4).alias("share_decided"),
+            (pl.col("decision_step") == 0).fill_null(False).mean().round(4).alias("share_decided_at_first_step"),
             pl.col("decision_time_s").median().round(4).alias("decision_time_median_s"),
-            (pl.col("decision_time_s") / pl.col("duration_s")).median().round(4).alias("decision_at_fraction_of_motion"),
+            (pl.col("decision_time_s") / pl.col("motion_s")).median().round(4).alias("decision_at_fraction_of_motion"),
+            (pl.col("decision_label") == pl.col("true_label")).fill_null(False).mean().round(4)
+            .alias("share_decided_and_right"),
+            (pl.col("lock_in_step") == 0).mean().round(4).alias("share_locked_in_at_first_step"),
+            pl.col("lock_in_time_s").median().round(4).alias("lock_in_time_median_s"),
         )
-        .sort(["classifier", "split"])
+        .sort(["fold", "mode", "classifier", "split"])
     )
-
-
