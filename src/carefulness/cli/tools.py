@@ -100,3 +100,34 @@ def synth(
         seed = int(get(load_config(config, None), "seed"))
     paths = generate(out, seed=seed)
     echo(f"{out}: {len(paths)} files written (synthetic cohort, seed {seed})")
+
+
+@app.command("readme-results")
+def readme_results(
+    summary: Annotated[Path, typer.Argument(help="The workflow's summary (results/report/summary.md).")] = Path(
+        "results/report/summary.md"),
+    readme: Annotated[Path, typer.Option(help="The README whose results block to rewrite.")] = Path("README.md"),
+    check: Annotated[bool, typer.Option("--check", help="Only check that the README's block equals the summary's.")] = False,
+) -> None:
+    """Copy the headline results block of summary.md into the README (or check that they agree)."""
+    from carefulness.errors import CarefulnessError
+    from carefulness.io import atomic
+    from carefulness.report.summary import HEADLINE_BEGIN, HEADLINE_END
+
+    def block(text: str, where: Path) -> tuple[int, int]:
+        a, b = text.find(HEADLINE_BEGIN), text.find(HEADLINE_END)
+        if a < 0 or b < a:
+            raise CarefulnessError(f"no results block ({HEADLINE_BEGIN} ... {HEADLINE_END})", path=where)
+        return a, b + len(HEADLINE_END)
+
+    s_text, r_text = summary.read_text(encoding="utf-8"), readme.read_text(encoding="utf-8")
+    sa, sb = block(s_text, summary)
+    ra, rb = block(r_text, readme)
+    if check:
+        if r_text[ra:rb] != s_text[sa:sb]:
+            raise CarefulnessError(f"the results block differs from {summary}'s; run `carefulness readme-results`",
+                                   path=readme)
+        echo(f"{readme}: the results block equals {summary}'s")
+        return
+    atomic.write_text(readme, r_text[:ra] + s_text[sa:sb] + r_text[rb:])
+    echo(f"{readme}: results block rewritten from {summary}")

@@ -47,7 +47,7 @@ from carefulness.trial import LABELS
 
 __all__ = ["FoldFiles", "load_fold", "replay_participant"]
 
-#: Grid of observed times of the anticipation table [s], from 0 to at least the horizon.
+#: Grid of observed times of the anticipation table [s], from 0 to the horizon (every trial, the same grid).
 ANTICIPATION_STEP_S = 0.1
 ANTICIPATION_HORIZON_S = 2.0
 
@@ -113,8 +113,8 @@ def _rows(
                 "lock_in_step": tr.step0 + li, "lock_in_time_s": float(tr.t[li]), "n_steps": tr.n_steps,
                 "motion_s": float(tr.t[-1]),
             })
-            # a common grid for every trial: after its motion ends, a trial keeps its last prediction
-            grid = np.arange(0.0, max(ANTICIPATION_HORIZON_S, float(tr.t[-1])) + 1e-9, ANTICIPATION_STEP_S)
+            # one grid for every trial: after its motion ends, a trial keeps its last prediction
+            grid = np.arange(0.0, ANTICIPATION_HORIZON_S + 1e-9, ANTICIPATION_STEP_S)
             labels = np.where(o.p[i] > 0.5, 1, np.where(o.p[i] < 0.5, 0, -1))
             for tq in np.round(grid, 6):
                 k = int(np.searchsorted(tr.t, tq + 1e-9, side="right")) - 1
