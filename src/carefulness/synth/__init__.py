@@ -16,7 +16,7 @@ without writing any is :func:`ground_truth`.
 
 from __future__ import annotations
 
-from carefulness.synth.cohort import (
+from carefulness.synth.easy import (
     EXPECTED_REJECTS,
     HARD_CASES,
     PARTICIPANTS,

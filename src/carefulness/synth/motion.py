@@ -125,13 +125,19 @@ class ReachTruth:
 
 
 @dataclass
-class Simulation:
-    """One file's motion before it is written (before the random file defects)."""
+class Sampled:
+    """One file's motion at its samples, before it is written (what the writers and defects take)."""
 
     t: np.ndarray  # (N,) file time axis [s]
     frame: np.ndarray  # (N,) int, capture frame numbers
     bodies: dict[str, tuple[np.ndarray, np.ndarray]]  # name -> (position (N, 3) [m], quaternion xyzw (N, 4)), with noise
     clean: np.ndarray  # (N, 3) noise-free position of the tracked point [m]
+
+
+@dataclass
+class Simulation(Sampled):
+    """One file's motion in the easy profile, with the ground truth of its reach (before file defects)."""
+
     reach: ReachTruth
 
 
@@ -146,7 +152,7 @@ def trial_rng(seed: int, key: str) -> np.random.Generator:
 _TAU = np.linspace(0.0, 1.0, 2001)
 
 
-def _profile(alpha: float, beta: float) -> tuple[np.ndarray, np.ndarray]:
+def beta_profile(alpha: float, beta: float) -> tuple[np.ndarray, np.ndarray]:
     """Progress g(tau) and its derivative dg/dtau on _TAU (beta speed profile, unit area)."""
     v = _TAU**alpha * (1.0 - _TAU) ** beta
     g = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(_TAU))])
@@ -155,7 +161,7 @@ def _profile(alpha: float, beta: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 @dataclass
-class _Move:
+class Move:
     """A straight move from p0 to p1 starting at t0: a main beta-profile stroke of duration T covering
     (1 - sub_frac) of the way, plus (careful) a slow minimum-jerk corrective sub-movement covering
     sub_frac, starting at t0 + sub_start * T and lasting sub_T."""
@@ -178,10 +184,10 @@ class _Move:
         return max(self.T, self.sub_start * self.T + self.sub_T) if self.sub_frac else self.T
 
     def progress(self, t: np.ndarray) -> np.ndarray:
-        g, _ = _profile(self.alpha, self.beta)
+        g, _ = beta_profile(self.alpha, self.beta)
         out = (1.0 - self.sub_frac) * np.interp(np.clip((t - self.t0) / self.T, 0.0, 1.0), _TAU, g)
         if self.sub_frac:
-            g2, _ = _profile(2.0, 2.0)
+            g2, _ = beta_profile(2.0, 2.0)
             tau2 = np.clip((t - self.t0 - self.sub_start * self.T) / self.sub_T, 0.0, 1.0)
             out = out + self.sub_frac * np.interp(tau2, _TAU, g2)
         return out
@@ -193,7 +199,7 @@ class _Move:
         return p
 
 
-def _speed_figures(m: _Move) -> tuple[float, float, float]:
+def _speed_figures(m: Move) -> tuple[float, float, float]:
     """Noise-free (peak speed [m/s], segmented duration [s], peak time / total) of one move."""
     dt = 0.001
     t = m.t0 + np.arange(-0.01, m.total + 0.01 + dt / 2, dt)
@@ -208,7 +214,7 @@ def _speed_figures(m: _Move) -> tuple[float, float, float]:
 
 
 def _draw_reach(m: MotionSpec, rng: np.random.Generator, d_axis: np.ndarray) -> tuple[dict, float]:
-    """Parameters of the trial's reach (kwargs of _Move) and its distance [m], redrawn until within the
+    """Parameters of the trial's reach (kwargs of Move) and its distance [m], redrawn until within the
     target figures."""
     style = m.style
     fac, badd = m.duration_factor, m.beta_offset
@@ -225,7 +231,7 @@ def _draw_reach(m: MotionSpec, rng: np.random.Generator, d_axis: np.ndarray) -> 
         if style.sub_frac:
             kw.update(sub_frac=style.sub_frac * rng.uniform(0.6, 1.4), sub_start=rng.uniform(0.4, 0.6),
                       sub_T=style.sub_s * fac * math.exp(rng.normal(0.0, 0.25)))
-        move = _Move(0.0, p0=np.zeros(3), p1=d * d_axis, **kw)
+        move = Move(0.0, p0=np.zeros(3), p1=d * d_axis, **kw)
         vpk, seg, _ = _speed_figures(move)
         if PEAK_SPEED_RANGE[0] <= vpk <= PEAK_SPEED_RANGE[1] and lo <= seg <= hi:
             return kw, d
@@ -239,7 +245,8 @@ def unit(v: np.ndarray) -> np.ndarray:
     return v / np.linalg.norm(v)
 
 
-def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+def qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of quaternions (x, y, z, w), broadcasting over leading axes."""
     ax, ay, az, aw = np.moveaxis(a, -1, 0)
     bx, by, bz, bw = np.moveaxis(b, -1, 0)
     return np.stack([
@@ -250,7 +257,7 @@ def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ], axis=-1)
 
 
-def _qexp(rv: np.ndarray) -> np.ndarray:
+def qexp(rv: np.ndarray) -> np.ndarray:
     """Rotation vector(s) [rad] -> unit quaternion(s) (x, y, z, w)."""
     rv = np.atleast_2d(rv)
     ang = np.linalg.norm(rv, axis=1)
@@ -267,8 +274,8 @@ def qrot(q: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 # ------------------------------------------------------------- one trial
 
-def _sway(rng: np.random.Generator, t: np.ndarray, amp: float, f_lo: float, f_hi: float, n: int = 2) -> np.ndarray:
-    """Sum of ``n`` sines per axis, frequencies in [f_lo, f_hi] Hz, amplitude up to ``amp``; (N, 3)."""
+def sines(rng: np.random.Generator, t: np.ndarray, amp: float, f_lo: float, f_hi: float, n: int = 2) -> np.ndarray:
+    """Sway, tremor or wander: sum of ``n`` sines per axis, frequencies in [f_lo, f_hi] Hz, amplitude up to ``amp``; (N, 3)."""
     out = np.zeros((t.size, 3))
     for _ in range(n):
         f = rng.uniform(f_lo, f_hi)
@@ -287,10 +294,10 @@ def simulate(spec: MotionSpec, seed: int) -> Simulation:
     hard = spec.hard
     tilt = math.radians(spec.style.tilt_deg) * rng.uniform(0.8, 1.2)
     yaw = math.radians(spec.yaw_deg + rng.normal(0, 3))
-    q_yaw = _qexp(np.array([0.0, 0.0, yaw]))[0]
+    q_yaw = qexp(np.array([0.0, 0.0, yaw]))[0]
     axis = unit(np.array([*rng.normal(0, 1, 2), 0.0]))
-    moves: list[_Move] = []
-    wrist_moves: list[_Move] = []
+    moves: list[Move] = []
+    wrist_moves: list[Move] = []
     if spec.task == "handover":
         start = np.array([0.0, -0.25, 0.95]) + rng.normal(0, 0.015, 3)
         u = unit(np.array([1.0, rng.normal(0, 0.15), rng.normal(0.25, 0.08)]))
@@ -302,18 +309,18 @@ def simulate(spec: MotionSpec, seed: int) -> Simulation:
             t = rng.uniform(0.8, 1.2)
             for _k in range(2):
                 T_ret = rng.uniform(0.7, 1.0)
-                moves.append(_Move(t, p0=start, p1=end, tilt_axis=axis, tilt_rad=tilt, **rp))
+                moves.append(Move(t, p0=start, p1=end, tilt_axis=axis, tilt_rad=tilt, **rp))
                 t += moves[-1].total + rng.uniform(0.4, 0.7)
-                moves.append(_Move(t, T_ret, end, start + rng.normal(0, 0.01, 3), 2.0, 2.0, 0.0, axis, 0.3 * tilt))
+                moves.append(Move(t, T_ret, end, start + rng.normal(0, 0.01, 3), 2.0, 2.0, 0.0, axis, 0.3 * tilt))
                 start = moves[-1].p1
                 end = start + d * u
                 t += T_ret + rng.uniform(1.0, 1.6)
             t_on = t
-        moves.append(_Move(t_on, p0=start, p1=end, tilt_axis=axis, tilt_rad=tilt, **rp))
+        moves.append(Move(t_on, p0=start, p1=end, tilt_axis=axis, tilt_rad=tilt, **rp))
         t_end = t_on + moves[-1].total + hold
         if "run-on" in hard:
             T_ret = rng.uniform(0.6, 0.9)
-            moves.append(_Move(t_end, T_ret, end, end - 0.8 * d * u + rng.normal(0, 0.01, 3), 2.0, 2.0, 0.0, axis, 0.3 * tilt))
+            moves.append(Move(t_end, T_ret, end, end - 0.8 * d * u + rng.normal(0, 0.01, 3), 2.0, 2.0, 0.0, axis, 0.3 * tilt))
             t_end += T_ret + rng.uniform(0.2, 0.4)
         wrist_moves = moves
     else:
@@ -330,16 +337,16 @@ def simulate(spec: MotionSpec, seed: int) -> Simulation:
         pre = rng.uniform(3.0, 3.5) if "long-idle" in hard else rng.uniform(0.7, 0.9)
         hold = rng.uniform(0.3, 0.5)
         t_on = pre
-        moves.append(_Move(t_on, p0=start, p1=end, tilt_axis=axis, tilt_rad=tilt, **rp))
+        moves.append(Move(t_on, p0=start, p1=end, tilt_axis=axis, tilt_rad=tilt, **rp))
         t_total = moves[-1].total
         t_end = t_on + t_total + hold
         grasp = np.array([-0.06, -0.03, 0.05])
         rest = start + np.array([-0.12, -0.10, 0.12]) + rng.normal(0, 0.01, 3)
         T_app = rng.uniform(0.45, 0.6)
         wrist_moves = [
-            _Move(t_on - T_app - 0.08, T_app, rest, start + grasp, 2.0, 2.0),
-            _Move(t_on, p0=start + grasp, p1=end + grasp, **rp),
-            _Move(t_on + t_total + 0.12, 0.5, end + grasp, end + grasp + np.array([-0.1, -0.08, 0.1]), 2.0, 2.0),
+            Move(t_on - T_app - 0.08, T_app, rest, start + grasp, 2.0, 2.0),
+            Move(t_on, p0=start + grasp, p1=end + grasp, **rp),
+            Move(t_on + t_total + 0.12, 0.5, end + grasp, end + grasp + np.array([-0.1, -0.08, 0.1]), 2.0, 2.0),
         ]
     t_start = 0.0
     if "mid-reach" in hard:
@@ -349,7 +356,7 @@ def simulate(spec: MotionSpec, seed: int) -> Simulation:
     frame = np.arange(f0, f1 + 1, dtype=np.int64)
     t = frame / RATE_HZ
 
-    def path(ms: list[_Move], first: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def path(ms: list[Move], first: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         pos = np.repeat(first[None, :], t.size, axis=0)
         rv = np.zeros((t.size, 3))
         for m in ms:
@@ -361,17 +368,17 @@ def simulate(spec: MotionSpec, seed: int) -> Simulation:
         return pos, rv
 
     noise = 0.0002
-    tremor = _sway(rng, t, rng.uniform(0.0002, 0.0006), 8.0, 12.0, 2)
-    sway = _sway(rng, t, rng.uniform(0.0015, 0.003), 0.2, 0.9, 2)
-    wander = _sway(rng, t, math.radians(1.0), 0.1, 0.4, 2)
+    tremor = sines(rng, t, rng.uniform(0.0002, 0.0006), 8.0, 12.0, 2)
+    sway = sines(rng, t, rng.uniform(0.0015, 0.003), 0.2, 0.9, 2)
+    wander = sines(rng, t, math.radians(1.0), 0.1, 0.4, 2)
     bodies: dict[str, tuple[np.ndarray, np.ndarray]] = {}
     if spec.task == "handover":
         wpos, rv = path(wrist_moves, wrist_moves[0].p0)
-        wq = _qmul(np.broadcast_to(q_yaw, (t.size, 4)), _qexp(rv + wander))
+        wq = qmul(np.broadcast_to(q_yaw, (t.size, 4)), qexp(rv + wander))
         wpos_n = wpos + tremor + sway
         cup_off = np.array([0.06, 0.0, 0.05])
         cpos = wpos_n + qrot(wq, cup_off)
-        cq = _qmul(wq, np.broadcast_to(_qexp(np.array([0.0, 0.0, 0.4]))[0], (t.size, 4)))
+        cq = qmul(wq, np.broadcast_to(qexp(np.array([0.0, 0.0, 0.4]))[0], (t.size, 4)))
         if "run-on" in hard:
             rel = t >= moves[-1].t0
             away = np.outer(np.clip((t[rel] - moves[-1].t0) / 0.8, 0, 1), np.array([0.15, 0.0, 0.02]))
@@ -382,11 +389,11 @@ def simulate(spec: MotionSpec, seed: int) -> Simulation:
         bodies["cup"] = (cpos + rng.normal(0, noise, cpos.shape), cq)
     else:
         cpos, rv = path(moves, moves[0].p0)
-        cq = _qmul(np.broadcast_to(q_yaw, (t.size, 4)), _qexp(rv + 0.3 * wander))
+        cq = qmul(np.broadcast_to(q_yaw, (t.size, 4)), qexp(rv + 0.3 * wander))
         moving = (t >= t_on - 0.05) & (t <= t_on + t_total + 0.1)
         cpos_n = cpos + (tremor + 0.5 * sway) * moving[:, None]
         wpos, wrv = path(wrist_moves, wrist_moves[0].p0)
-        wq = _qmul(np.broadcast_to(q_yaw, (t.size, 4)), _qexp(wrv + wander + rv))
+        wq = qmul(np.broadcast_to(q_yaw, (t.size, 4)), qexp(wrv + wander + rv))
         truth_pos = cpos
         bodies["cup"] = (cpos_n + rng.normal(0, noise, cpos.shape), cq)
         bodies["wrist"] = (wpos + tremor + sway + rng.normal(0, noise, wpos.shape), wq)
@@ -396,7 +403,7 @@ def simulate(spec: MotionSpec, seed: int) -> Simulation:
         q /= np.linalg.norm(q, axis=1, keepdims=True)
         bodies[name] = (pos, q)
     tpos = np.array([0.45, 0.0, 0.73]) + np.zeros((t.size, 3))
-    bodies["table"] = (tpos + rng.normal(0, 0.00015, tpos.shape), _qexp(np.tile([0.0, 0.0, 0.01], (t.size, 1))))
+    bodies["table"] = (tpos + rng.normal(0, 0.00015, tpos.shape), qexp(np.tile([0.0, 0.0, 0.01], (t.size, 1))))
     last = moves[-1] if "run-on" not in hard else moves[-2]
     vpk, seg, frac = _speed_figures(last)
     reach = ReachTruth(

@@ -1,4 +1,9 @@
-"""The virtual cohort: a SYNTHETIC demo of the lab's recordings, byte for byte from a seed.
+"""The easy profile: the SYNTHETIC demo cohort of earlier versions, byte for byte from a seed.
+
+Kept for tests that want clearly separable conditions: straight reaches from rest,
+rarely cut, conditions told apart by duration. ``carefulness.synth.generate(out,
+seed, profile="easy")`` writes it; the shipped ``logs/`` is the realistic cohort
+(:mod:`carefulness.synth.cohort`).
 
 Job: who the virtual participants are (:data:`PARTICIPANTS`, their styles and
 export layouts), what the objects do (:data:`OBJECT_EFFECT`), the plan of files
@@ -388,7 +393,10 @@ def _truth_tsv(truths: list[TrialTruth]) -> str:
 def _readme(truths: list[TrialTruth], seed: int) -> str:
     b = io.StringIO()
     w = b.write
-    w("# logs/: the SYNTHETIC demo cohort\n\n")
+    w("# The SYNTHETIC demo cohort, easy profile\n\n")
+    w("This is the *easy* profile (`carefulness.synth.generate(out, seed, profile=\"easy\")`): straight reaches "
+      "from rest, rarely cut, conditions told apart by duration; far easier than real captures. The shipped "
+      "`logs/` is the realistic cohort.\n\n")
     w("Every file here is **synthetic**: written by `carefulness.synth.generate(\"logs\", seed=%d)` " % seed)
     w("(`uv run carefulness synth --out logs --seed %d`), byte for byte the same on every run. " % seed)
     w("No person was recorded. It mimics the lab's formats (OptiTrack Motive CSV 1.21 and 1.23, the legacy "
