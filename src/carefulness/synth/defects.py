@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from carefulness.synth.motion import RATE_HZ, Simulation, unit
+from carefulness.synth.motion import RATE_HZ, Sampled, Simulation, unit
+from carefulness.synth.recording import jump_windows
 
 MAX_GAP_S = 0.25  # the longest gap a reader may interpolate [s]; a rejected file's gap is far longer
 LONG_GAP_FRAMES = 96  # reject-long-gap: 0.8 s untracked mid-reach
@@ -95,13 +96,13 @@ def export_names(bodies: tuple[str, ...], hard: tuple[str, ...] = ()) -> dict[st
     return names
 
 
-def cut_rows(rows: list[str], hard: tuple[str, ...] = ()) -> list[str]:
-    """The rows a legacy file keeps: the middle one (``reject-single-row``), the first 15
-    (``reject-too-short``), or all."""
+def cut_rows(rows: list[str], hard: tuple[str, ...] = (), short_rows: int = 15) -> list[str]:
+    """The rows a legacy file keeps: the middle one (``reject-single-row``), the first
+    ``short_rows`` (``reject-too-short``), or all."""
     if "reject-single-row" in hard:
         rows = rows[len(rows) // 2: len(rows) // 2 + 1]
     if "reject-too-short" in hard:
-        rows = rows[:15]
+        rows = rows[:short_rows]
     return rows
 
 
@@ -115,3 +116,75 @@ def truncate(data: bytes, hard: tuple[str, ...] = ()) -> bytes:
             data = data[:-1]
     return data
 
+
+
+# ------------------------------------------------------- the realistic cohort
+
+#: A damaged file (a person rejects it): a single-frame jump of this size [m] after this many frozen samples.
+DAMAGE_JUMP_M = (0.14, 0.17)
+DAMAGE_FROZEN = (55, 106)
+#: Frozen runs in usable files are bridgeable: at most this many samples (0.17 s, under max_gap_s).
+FROZEN_USABLE = (3, 20)
+GLITCH_M = (0.05, 0.15)  # single-frame marker glitches in usable files [m]
+
+
+def damage_realistic(
+    sim: Sampled, body: str, rng: np.random.Generator, *, dropouts: bool, damaged: bool = False,
+) -> tuple[np.ndarray, list[str]]:
+    """The defects of the realistic cohort, on the tracked ``body`` (on a copy of its arrays).
+
+    * ``dropouts`` (Motive, C3D): with probability 0.3, one or two runs of 2 to 18 untracked
+      frames, returned as the untracked mask (the legacy layouts have none: the real
+      ``t,x,y,z`` files have no untracked rows, and the tracked rows of ``frame,x,y,z`` are
+      consecutive samples);
+    * with probability 0.12 a frozen run of 3 to 20 samples while the point moves, then a jump
+      back to the true position (bridgeable);
+    * with probability 0.08 a single-frame glitch of 5 to 15 cm;
+    * ``damaged``: instead of the above, 55 to 106 frozen samples ending in a 14 to 17 cm
+      single-frame jump back (not bridgeable: the file is rejected).
+
+    Returns ``(mask, applied)`` naming each defect with its sample index
+    (``dropout@k+L``, ``frozen@k+L``, ``glitch@k``, ``damaged@k+L:<jump cm>``).
+    """
+    n = sim.t.size
+    missing = np.zeros(n, dtype=bool)
+    applied: list[str] = []
+    pos, q = sim.bodies[body]
+    pos, q = pos.copy(), q.copy()
+    clean = sim.clean
+    if damaged:
+        wins = jump_windows(clean, *DAMAGE_JUMP_M, *DAMAGE_FROZEN)
+        if not wins:
+            raise RuntimeError("no window for a damaged file's frozen run and jump")
+        k, L = wins[int(rng.integers(0, len(wins)))]
+        pos[k: k + L] = pos[k - 1]
+        q[k: k + L] = q[k - 1]
+        jump = float(np.linalg.norm(pos[k + L] - pos[k - 1]))
+        applied.append(f"damaged@{k}+{L}:{100 * jump:.1f}cm")
+        sim.bodies[body] = (pos, q)
+        return missing, applied
+    if dropouts and rng.random() < 0.3:
+        for _ in range(int(rng.integers(1, 3))):
+            L = int(rng.integers(2, 19))
+            k = int(rng.integers(3, max(4, n - L - 3)))
+            if k + L >= n - 2 or missing[max(0, k - 30): k + L + 30].any():
+                continue
+            missing[k: k + L] = True
+            applied.append(f"dropout@{k}+{L}")
+    speed = np.linalg.norm(np.gradient(clean, axis=0), axis=1) * RATE_HZ
+    if rng.random() < 0.12:
+        L = int(rng.integers(FROZEN_USABLE[0], FROZEN_USABLE[1] + 1))
+        cand = np.flatnonzero(speed[1: n - L - 1] > 0.1) + 1
+        if cand.size:
+            k = int(cand[int(rng.integers(0, cand.size))])
+            if not missing[k - 1: k + L + 1].any():
+                pos[k: k + L] = pos[k - 1]
+                q[k: k + L] = q[k - 1]
+                applied.append(f"frozen@{k}+{L}")
+    if rng.random() < 0.08 and n > 4:
+        k = int(rng.integers(2, n - 2))
+        if not missing[k]:
+            pos[k] += unit(rng.normal(0, 1, 3)) * rng.uniform(*GLITCH_M)
+            applied.append(f"glitch@{k}")
+    sim.bodies[body] = (pos, q)
+    return missing, applied

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from carefulness.io.atomic import atomic_path
-from carefulness.synth.motion import RATE_HZ, Simulation, qrot
+from carefulness.synth.motion import RATE_HZ, Sampled, qrot
 
 #: Marker positions in each rigid body's frame [m].
 _MARKERS_LOCAL = {"wrist": np.array([[0.03, 0.0, 0.01], [-0.02, 0.025, 0.0], [-0.01, -0.03, 0.015]]),
@@ -57,7 +57,7 @@ def _rows(first: list[list[str]], cols: list[list[str]]) -> list[str]:
     return [",".join(r) for r in zip(*first, *cols)]
 
 
-def motive_csv(sim: Simulation, take: MotiveTake, lost: Mapping[str, np.ndarray], rng: np.random.Generator) -> bytes:
+def motive_csv(sim: Sampled, take: MotiveTake, lost: Mapping[str, np.ndarray], rng: np.random.Generator) -> bytes:
     """The bytes of a Motive CSV export of ``take.bodies`` (their untracked masks in ``lost``).
 
     ``rng`` draws the marker noise, the unlabelled markers and (sub-range) the take's length.
@@ -138,7 +138,7 @@ def motive_csv(sim: Simulation, take: MotiveTake, lost: Mapping[str, np.ndarray]
     return text.encode("utf-8")
 
 
-def legacy_rows(sim: Simulation, missing: np.ndarray, rng: np.random.Generator, *, frame_column: bool) -> list[str]:
+def legacy_rows(sim: Sampled, missing: np.ndarray, rng: np.random.Generator, *, frame_column: bool) -> list[str]:
     """The rows of a legacy per-trial CSV of the wrist (no header).
 
     ``frame_column``: ``frame,x,y,z`` (frames from a random offset; untracked fields empty);
@@ -158,12 +158,50 @@ def legacy_rows(sim: Simulation, missing: np.ndarray, rng: np.random.Generator, 
     return [",".join(r) for r in zip([str(int(f)) for f in frame], *cols)]
 
 
+#: The ``frame`` column of the real ``frame,x,y,z`` files counts logger ticks: between two tracked
+#: rows (consecutive 120 Hz samples) lie ``gap - 1`` empty rows, the gap irregular (median 10, 1 to 71).
+TICK_GAP_MEDIAN = 10.0
+TICK_GAP_RANGE = (1, 71)
+
+
+def tick_gaps(n: int, rng: np.random.Generator) -> np.ndarray:
+    """Logger ticks between ``n`` consecutive tracked samples (``n - 1`` gaps): mostly
+    ``round(10 * exp(N(0, 0.33)))``, 3 % short (1 to 3 ticks), 2 % long (25 to 71 ticks)."""
+    g = np.rint(TICK_GAP_MEDIAN * np.exp(rng.normal(0.0, 0.33, n - 1))).astype(np.int64)
+    u = rng.random(n - 1)
+    g = np.where(u < 0.03, rng.integers(1, 4, n - 1), g)
+    g = np.where(u > 0.98, rng.integers(25, TICK_GAP_RANGE[1] + 1, n - 1), g)
+    return np.clip(g, *TICK_GAP_RANGE)
+
+
+def legacy_tick_rows(sim: Sampled, rng: np.random.Generator) -> list[str]:
+    """The rows of a ``frame,x,y,z`` file as the lab's logger wrote them (no header).
+
+    Every sample of ``sim`` (consecutive 120 Hz samples) is one tracked row; the logger
+    wrote a row on every tick of its own clock, so between two tracked rows lie
+    :func:`tick_gaps` ``- 1`` rows with empty x, y, z; 0 to 30 empty rows before the first
+    and after the last. The first column counts the ticks from a random offset. Positions [m].
+    """
+    pos = sim.bodies["wrist"][0]
+    n = sim.t.size
+    lead, trail = int(rng.integers(0, 31)), int(rng.integers(0, 31))
+    gaps = tick_gaps(n, rng)
+    at = lead + np.concatenate([[0], np.cumsum(gaps)])
+    total = int(at[-1]) + 1 + trail
+    first = int(rng.integers(0, 60000))
+    fields = [",,,"] * total
+    cols = _fmt_cols([pos[:, 0], pos[:, 1], pos[:, 2]])
+    for i, (x, y, z) in enumerate(zip(*cols)):
+        fields[int(at[i])] = f",{x},{y},{z}"
+    return [f"{first + j}{f}" for j, f in enumerate(fields)]
+
+
 def legacy_csv(rows: list[str]) -> bytes:
     """The bytes of a legacy CSV: ``rows``, LF line ends, ASCII."""
     return ("\n".join(rows) + "\n").encode("ascii")
 
 
-def write_c3d(path: Path, sim: Simulation, missing: np.ndarray, *, subject: str, description: str) -> None:
+def write_c3d(path: Path, sim: Sampled, missing: np.ndarray, *, subject: str, description: str) -> None:
     """Write a C3D file (atomically) of the points ``wrist`` and ``cup`` [mm]; the wrist is
     untracked where ``missing`` (point 0, residual -1). ``subject``: SUBJECTS:NAMES;
     ``description``: TRIAL:DESCRIPTION."""
