@@ -1,14 +1,18 @@
-"""synth.defects: the files a reader must reject are damaged as intended, the others only a little."""
+"""synth.defects: the files a person or a reader must reject are damaged as intended, the others only as
+real captures are (bridgeable)."""
 
 from __future__ import annotations
 
+import csv
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 from carefulness import synth
-from carefulness.synth import cohort, defects, motion
+from carefulness.io import identity_from_path, read_trial
+from carefulness.synth import calibration, cohort, defects, easy, motion
 
 
 @pytest.fixture(scope="module")
@@ -23,11 +27,25 @@ def _runs(empty: np.ndarray) -> np.ndarray:
     return edges[1::2] - edges[0::2]
 
 
-def _column(lines: list[str], body: str) -> np.ndarray:
-    """Motive rows whose Position X of rigid body ``body`` is empty."""
-    h = lines[3].split(",")
-    col = [i for i in range(len(h)) if h[i] == body][4]
-    return np.array([r.split(",")[col] == "" for r in lines[7:-1]])
+def _spec(rel: str) -> cohort.FileSpec:
+    return next(s for s in synth.plan() if s.relpath == rel)
+
+
+def _truth(out: Path) -> list[dict[str, str]]:
+    with open(out / "synthetic_truth.tsv", encoding="utf-8", newline="") as f:
+        return list(csv.DictReader(f, delimiter="\t"))
+
+
+def _positions(out: Path, rel: str, body: str = "wrist") -> np.ndarray:
+    path = out / rel
+    return read_trial(path, body=body, identity=identity_from_path(path, out)).position
+
+
+def _frozen_runs(pos: np.ndarray) -> list[tuple[int, int]]:
+    """(first repeated sample, length) of every run of samples equal to the one before."""
+    same = np.concatenate([[False], np.all(pos[1:] == pos[:-1], axis=1)])
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], same.astype(int), [0]])))
+    return [(int(a), int(b - a)) for a, b in zip(edges[0::2], edges[1::2])]
 
 
 def test_truncated_file_is_cut_mid_line(fresh: tuple[Path, list[Path]]) -> None:
@@ -40,34 +58,99 @@ def test_truncated_file_is_cut_mid_line(fresh: tuple[Path, list[Path]]) -> None:
 
 def test_renamed_body(fresh: tuple[Path, list[Path]]) -> None:
     out, _ = fresh
-    renamed = (out / "p04/red-cup/empty/3.csv").read_bytes().decode("utf-8").split("\r\n")[3].split(",")
+    renamed = (out / "p06/red-cup/empty/3.csv").read_bytes().decode("utf-8").split("\r\n")[3].split(",")
     assert "wrist" not in renamed and "Rigid Body 1" in renamed
 
 
-def test_legacy_files_with_too_few_rows(fresh: tuple[Path, list[Path]]) -> None:
+def test_legacy_files_with_one_and_sixteen_rows(fresh: tuple[Path, list[Path]]) -> None:
     out, _ = fresh
     assert len((out / "p03/champagne/empty/2_right.csv").read_text().splitlines()) == 1
-    assert len((out / "p03/plastic-cup/full/4_right.csv").read_text().splitlines()) < 24
+    assert len((out / "p03/plastic-cup/full/4_right.csv").read_text().splitlines()) == 16
 
 
-def test_long_gap_and_only_short_gaps_elsewhere(fresh: tuple[Path, list[Path]]) -> None:
+def test_damaged_files_freeze_then_jump_back(fresh: tuple[Path, list[Path]]) -> None:
+    """A damaged file: 55 to 106 frozen samples, then a 14 to 17 cm single-frame jump back; the truth
+    table says how many and how far."""
     out, _ = fresh
-    gap = (out / "p05/champagne/full/2.csv").read_text(encoding="utf-8").split("\n")
-    assert _runs(_column(gap, "wrist")).max() / motion.RATE_HZ > 3 * defects.MAX_GAP_S
-    # every other file has only short gaps in the tracked body
+    reasons = {r["path"]: r["reject"] for r in _truth(out)}
+    damaged = [k for k, v in synth.EXPECTED_REJECTS.items() if v == "damaged"]
+    assert len(damaged) == 2 and {_spec(k).fmt for k in damaged} == {"motive-1.21", "legacy-t"}
+    for rel in damaged:
+        pos = _positions(out, rel)
+        k, L = max(_frozen_runs(pos), key=lambda r: r[1])
+        jump = float(np.linalg.norm(pos[k + L] - pos[k + L - 1]))
+        assert defects.DAMAGE_FROZEN[0] <= L <= defects.DAMAGE_FROZEN[1]
+        assert defects.DAMAGE_JUMP_M[0] <= jump <= defects.DAMAGE_JUMP_M[1] + 0.003  # + noise
+        assert f"{L} frozen samples, then a {100 * jump:.1f} cm single-frame jump back" in reasons[rel]
+
+
+def test_near_static_files_travel_under_a_centimetre(fresh: tuple[Path, list[Path]]) -> None:
+    out, _ = fresh
+    static = [k for k, v in synth.EXPECTED_REJECTS.items() if v == "near-static"]
+    assert len(static) == 2
+    for rel in static:
+        pos = _positions(out, rel)
+        assert len(pos) >= 60 and calibration.travel(pos) < 0.01
+    # no file a person keeps is that still
+    for r in _truth(out):
+        if r["path"] not in synth.EXPECTED_REJECTS and r["condition"] != "half":
+            assert float(r["travel_m"]) > 0.03, r["path"]
+
+
+def test_usable_files_have_only_bridgeable_defects(fresh: tuple[Path, list[Path]]) -> None:
+    """Frozen runs of at most 20 samples (0.17 s < max_gap_s), no untracked rows in the legacy layouts,
+    short dropouts in Motive files."""
+    out, _ = fresh
+    kinds = Counter()
     for spec in synth.plan():
-        if spec.fmt != "motive-1.23" or spec.relpath in synth.EXPECTED_REJECTS:
+        if spec.relpath in synth.EXPECTED_REJECTS or spec.fmt == "legacy-frame":
             continue
-        lines = (out / spec.relpath).read_bytes().decode("utf-8").split("\r\n")
-        assert _runs(_column(lines, spec.body)).max(initial=0) / motion.RATE_HZ <= defects.MAX_GAP_S, spec.relpath
+        pos = _positions(out, spec.relpath, spec.body)
+        runs = [L for _, L in _frozen_runs(pos[np.isfinite(pos).all(axis=1)])]
+        assert max(runs, default=0) <= defects.FROZEN_USABLE[1], spec.relpath
+        missing = ~np.isfinite(pos).all(axis=1)
+        if spec.fmt == "legacy-t":
+            assert not missing.any()
+        assert _runs(missing).max(initial=0) / motion.RATE_HZ <= defects.MAX_GAP_S, spec.relpath
+    for r in _truth(out):
+        for d in r["defects"].split():
+            kinds[d.split("@")[0]] += 1
+    assert kinds["dropout"] > 20 and kinds["frozen"] > 10 and kinds["glitch"] > 5 and kinds["damaged"] == 2
+
+
+def test_damage_realistic_names_what_it_does() -> None:
+    spec = _spec("p02/champagne/empty/4.csv")
+    rec = cohort.simulate_file(spec)
+    pos0 = rec.bodies["wrist"][0].copy()
+    missing, applied = defects.damage_realistic(rec, "wrist", motion.trial_rng(1, "x"), dropouts=True, damaged=True)
+    assert not missing.any() and len(applied) == 1 and applied[0].startswith("damaged@")
+    k, L = (int(x) for x in applied[0].split("@")[1].split(":")[0].split("+"))
+    pos = rec.bodies["wrist"][0]
+    assert np.all(pos[k: k + L] == pos0[k - 1]) and np.array_equal(pos[k + L:], pos0[k + L:])
+    # a motion that never moves 14 cm has no window for the damage
+    still = cohort.simulate_file(_spec("p06/champagne/full/5.csv"))
+    with pytest.raises(RuntimeError, match="no window"):
+        defects.damage_realistic(still, "wrist", motion.trial_rng(1, "x"), dropouts=False, damaged=True)
+    # usable: the mask is exactly the named dropouts
+    for i in range(30):
+        rec = cohort.simulate_file(spec)
+        missing, applied = defects.damage_realistic(rec, "wrist", motion.trial_rng(i, "y"), dropouts=True)
+        want = np.zeros_like(missing)
+        for a in applied:
+            if a.startswith("dropout@"):
+                k, L = map(int, a.split("@")[1].split("+"))
+                want[k: k + L] = True
+        assert np.array_equal(missing, want)
+        missing, applied = defects.damage_realistic(rec, "wrist", motion.trial_rng(i, "y"), dropouts=False)
+        assert not missing.any() and not any(a.startswith("dropout") for a in applied)
 
 
 def _sim(key: str) -> motion.Simulation:
-    spec = next(s for s in synth.plan() if s.key == key)
-    return motion.simulate(cohort.motion_spec(spec), synth.SEED)
+    spec = next(s for s in easy.plan() if s.key == key)
+    return motion.simulate(easy.motion_spec(spec), synth.SEED)
 
 
-def test_damage_tracked_masks_what_it_names_on_copies() -> None:
+def test_damage_tracked_masks_what_it_names_on_copies() -> None:  # the easy profile's defects
     sim = _sim("p05/champagne/full/2")
     pos, q = sim.bodies["wrist"]
     pos0, q0 = pos.copy(), q.copy()

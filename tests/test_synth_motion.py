@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from carefulness import synth
-from carefulness.synth import cohort, motion
+from carefulness.synth import easy as cohort, motion
 
 SPEC = motion.MotionSpec(
     key="x/cup/full/1", task="handover", style=motion.Style(1.3, 3.5, 4.0, 0.15, 1.0), seg_range=(0.7, 3.8),
@@ -18,7 +18,7 @@ SPEC = motion.MotionSpec(
 
 
 def test_simulated_motion_matches_its_truth() -> None:
-    spec = next(s for s in synth.plan() if s.key == "p01/red-cup/full/1")
+    spec = next(s for s in cohort.plan() if s.key == "p01/red-cup/full/1")
     sim = motion.simulate(cohort.motion_spec(spec), synth.SEED)
     v = np.linalg.norm(np.diff(sim.clean, axis=0), axis=1) * motion.RATE_HZ
     assert abs(v.max() - sim.reach.peak_speed) < 0.03
@@ -34,7 +34,7 @@ def test_careful_keeps_the_wrist_level() -> None:
     # careful keeps the wrist more level than not careful (same participant, object)
     tilt = {}
     for cond in ("empty", "full"):
-        s = next(x for x in synth.plan() if x.key == f"p01/red-cup/{cond}/2")
+        s = next(x for x in cohort.plan() if x.key == f"p01/red-cup/{cond}/2")
         qq = motion.simulate(cohort.motion_spec(s), synth.SEED).bodies["wrist"][1]
         tilt[cond] = np.degrees(2 * np.arcsin(np.clip(np.linalg.norm(qq[:, :2], axis=1), 0, 1))).max()
     assert tilt["full"] < tilt["empty"]

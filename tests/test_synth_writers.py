@@ -1,4 +1,5 @@
-"""synth.writers: Motive CSV laid out like a real export, the legacy CSV layouts, C3D."""
+"""synth.writers: Motive CSV laid out like a real export, the legacy t,x,y,z layout as the real files are
+(8.3 ms, no untracked rows), the frame,x,y,z layout as the lab's tick logger wrote it, C3D."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ import numpy as np
 import pytest
 
 from carefulness import synth
-from carefulness.synth import cohort, motion, writers
+from carefulness.synth import cohort, writers
+from carefulness.synth.motion import trial_rng
 
 ROOT = Path(__file__).resolve().parents[1]
 # A real Motive 1.21 export (licence beside it), copied into the project: tests never read ../shared/.
@@ -30,7 +32,7 @@ def _motive_header(path: Path) -> list[list[str]]:
 def test_motive_layout_like_the_real_export(fresh: tuple[Path, list[Path]]) -> None:
     out, _ = fresh
     real = _motive_header(FIXTURE)
-    formats = Counter()
+    formats, starts = Counter(), Counter()
     for spec in synth.plan():
         if not spec.fmt.startswith("motive") or spec.relpath in synth.EXPECTED_REJECTS:
             continue
@@ -60,72 +62,99 @@ def test_motive_layout_like_the_real_export(fresh: tuple[Path, list[Path]]) -> N
         rows = data.decode("utf-8").split("\r\n")[7:-1]
         assert len(rows) == int(head["Total Exported Frames"])
         assert all(r.count(",") == n - 1 for r in rows)
+        frames = [int(r.split(",", 1)[0]) for r in rows]
+        assert frames == list(range(frames[0], frames[0] + len(rows)))
+        assert int(head["Total Frames in Take"]) >= frames[-1] + 1
+        starts["sub-range" if frames[0] > 0 else "from 0"] += 1
     assert formats[("1.21", "Meters")] and formats[("1.21", "Millimeters")]
     assert formats[("1.23", "Meters")] and formats[("1.23", "Millimeters")]
+    # takes cut like the real recordings: sub-range exports of a longer take, or started by hand mid-reach
+    assert starts["sub-range"] > 40 and starts["from 0"] > 40
 
 
 def test_non_ascii_headers(fresh: tuple[Path, list[Path]]) -> None:
     out, _ = fresh
     assert "Sessão" in (out / "p05/red-cup/full/1.csv").read_text(encoding="utf-8").splitlines()[0]
+    assert "Sessão" in (out / "p08/blue-mug/full/1.csv").read_text(encoding="utf-8").splitlines()[0]
     assert "Müller" in (out / "p06/red-cup/full/1.csv").read_text(encoding="utf-8").splitlines()[0]
 
 
-def test_legacy_and_c3d(fresh: tuple[Path, list[Path]]) -> None:
+def test_legacy_t_layout_as_the_real_files(fresh: tuple[Path, list[Path]]) -> None:
+    """t,x,y,z: sample period 8.3 ms, no untracked rows, the worst gap under one missing sample."""
     out, _ = fresh
-    t_rows = (out / "p03/red-cup/full/1_right.csv").read_text().splitlines()
-    t = np.array([float(r.split(",")[0]) for r in t_rows])
-    assert all(len(r.split(",")) == 4 for r in t_rows) and np.all(np.diff(t) > 0)
-    assert 1 / 130 < np.median(np.diff(t)) < 1 / 110
-    f_rows = [r for p in (out / "p03/plastic-cup").rglob("*_right.csv") for r in p.read_text().splitlines()]
-    assert any(r.endswith(",,,") for r in f_rows) and all(r.split(",")[0].isdigit() for r in f_rows)
+    n = 0
+    for spec in synth.plan():
+        if spec.fmt != "legacy-t" or spec.relpath in synth.EXPECTED_REJECTS:
+            continue
+        rows = (out / spec.relpath).read_text(encoding="ascii").splitlines()
+        assert all(len(r.split(",")) == 4 and ",," not in r and not r.endswith(",") for r in rows)
+        t = np.array([float(r.split(",")[0]) for r in rows])
+        dt = np.diff(t)
+        assert np.all(dt > 0) and 0.0082 < np.median(dt) < 0.0085 and dt.max() < 2 / 120
+        n += 1
+    assert n >= 20
+
+
+def _frame_file(path: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(frame column, tracked mask, positions of the tracked rows) of a frame,x,y,z file."""
+    lines = path.read_text(encoding="ascii").splitlines()
+    frame = np.array([int(ln.split(",", 1)[0]) for ln in lines])
+    tracked = np.array([not ln.endswith(",,,") for ln in lines])
+    pos = np.array([[float(v) for v in ln.split(",")[1:]] for ln, k in zip(lines, tracked) if k])
+    return frame, tracked, pos
+
+
+def test_frame_layout_as_the_tick_logger_wrote_it(fresh: tuple[Path, list[Path]]) -> None:
+    """frame,x,y,z: 916 to 5030 rows of which 80 to 437 (median 9 %) carry a position; frame numbers between
+    tracked rows irregular (median 10, 1 to 71); the tracked rows are consecutive 120 Hz samples."""
+    out, _ = fresh
+    specs = [s for s in synth.plan() if s.fmt == "legacy-frame"]
+    assert len(specs) >= 13 and {s.participant for s in specs} == {"p04"}
+    rows, shares, gaps = [], [], []
+    for spec in specs:
+        frame, tracked, pos = _frame_file(out / spec.relpath)
+        assert np.array_equal(np.diff(frame), np.ones(frame.size - 1))  # one row per logger tick
+        rows.append(frame.size)
+        shares.append(tracked.mean())
+        gaps.append(np.diff(frame[tracked]))
+        assert 80 <= tracked.sum() <= 437
+        # the tracked rows are the generator's consecutive samples, in order
+        rec = cohort.simulate_file(spec, synth.SEED)
+        _, applied = cohort.defects.damage_realistic(rec, "wrist", trial_rng(synth.SEED, spec.key + "#file"),
+                                                     dropouts=False)
+        assert np.abs(pos - rec.bodies["wrist"][0]).max() < 1e-6
+        clean_rows = np.ones(len(pos), bool)  # rows no defect touched (with the 6-row window)
+        for a in applied:
+            k, L = (int(x) for x in (a.split("@")[1].split("+") + ["1"])[:2])
+            clean_rows[max(0, k - 7): k + L + 1] = False
+        # read as consecutive 120 Hz samples, the speed (over 6 rows, 50 ms) is the motion's; as frame / 120 not
+        ft = frame[tracked]
+        v_true = np.linalg.norm(rec.clean[6:] - rec.clean[:-6], axis=1) * 20
+        v_ticks = np.linalg.norm(pos[6:] - pos[:-6], axis=1) * 20
+        v_frames = np.linalg.norm(pos[6:] - pos[:-6], axis=1) / ((ft[6:] - ft[:-6]) / 120)
+        moving = (v_true > 0.1) & clean_rows[6:] & clean_rows[:-6]
+        assert np.median(np.abs(v_ticks[moving] - v_true[moving]) / v_true[moving]) < 0.05
+        assert np.median(v_frames[moving] / v_true[moving]) < 0.2
+    g = np.concatenate(gaps)
+    assert 800 <= min(rows) and max(rows) <= 5500
+    assert 0.08 <= float(np.median(shares)) <= 0.10
+    assert np.median(g) == 10 and g.min() == 1 and 50 <= g.max() <= 71
+    assert np.mean(g > 25) > 0.005  # now and then a long pause of the logger: frame / 120 leaves gaps
+
+
+def test_tick_gaps() -> None:
+    g = writers.tick_gaps(20000, trial_rng(1, "ticks"))
+    assert g.size == 19999 and g.min() >= 1 and g.max() <= 71 and np.median(g) == 10
+    assert 10.5 < g.mean() < 12.5  # about one row in 11 tracked
+
+
+def test_c3d(fresh: tuple[Path, list[Path]]) -> None:
+    out, _ = fresh
     ezc3d = pytest.importorskip("ezc3d")
-    c = ezc3d.c3d(str(out / "p05/plastic-cup/full/1.c3d"))
+    files = sorted((out / "p05/plastic-cup").rglob("*.c3d"))
+    assert len(files) == 9
+    c = ezc3d.c3d(str(files[0]))
     assert list(c["parameters"]["POINT"]["LABELS"]["value"]) == ["wrist", "cup"]
     assert c["parameters"]["POINT"]["UNITS"]["value"] == ["mm"]
     assert float(c["parameters"]["POINT"]["RATE"]["value"][0]) == 120.0
     assert "SYNTHETIC" in c["parameters"]["SUBJECTS"]["NAMES"]["value"][0]
-    assert len(list((out / "p05/plastic-cup").rglob("*.c3d"))) == 10
-
-
-def _take(**kw: object) -> writers.MotiveTake:
-    base = dict(version="1.23", unit="m", bodies=("wrist", "cup"), names={"wrist": "wrist", "cup": "cup"},
-                rb_markers=(), labelled=(), unlabelled=0, id_salt="s", take_name="T", notes="N", start_time="S")
-    return writers.MotiveTake(**{**base, **kw})
-
-
-def test_motive_csv_units_ids_and_subrange() -> None:
-    spec = next(s for s in synth.plan() if s.key == "p01/red-cup/full/1")
-    sim = motion.simulate(cohort.motion_spec(spec), synth.SEED)
-    lost = {b: np.zeros(sim.t.size, bool) for b in ("wrist", "cup")}
-
-    def table(take: writers.MotiveTake) -> tuple[dict[str, str], list[list[str]], np.ndarray]:
-        lines = writers.motive_csv(sim, take, lost, np.random.default_rng(0)).decode("utf-8").split("\r\n")
-        h = lines[0].split(",")
-        rows = [r.split(",") for r in lines[2:7]]
-        return dict(zip(h[0::2], h[1::2])), rows, np.array([[float(v) for v in r.split(",")] for r in lines[7:-1]])
-
-    head_m, rows_m, m = table(_take())
-    head_mm, _, mm = table(_take(unit="mm"))
-    assert head_m["Length Units"] == "Meters" and head_mm["Length Units"] == "Millimeters"
-    pos = [i for i in range(len(rows_m[3])) if rows_m[3][i] == "Position"]  # rigid-body position columns
-    assert np.allclose(mm[:, pos], 1000 * m[:, pos], atol=1e-3)  # both written %.6f
-    assert np.allclose(m[:, pos[:3]], sim.bodies["wrist"][0], atol=1e-6)
-    assert head_m["Total Frames in Take"] == str(int(sim.frame[-1]) + 1) == head_m["Total Exported Frames"]
-    head_sub, _, _ = table(_take(subrange=True))
-    assert int(head_sub["Total Frames in Take"]) - int(sim.frame[-1]) - 1 in range(20, 200)
-    head_old, rows_old, _ = table(_take(version="1.21"))
-    assert "Take Notes" not in head_old and "Take Notes" in head_m
-    ident = rows_old[2][2]
-    assert ident.startswith('"') and len(ident) == 34 and ident != table(_take(version="1.21", id_salt="t"))[1][2][2]
-
-
-def test_legacy_layouts() -> None:
-    spec = next(s for s in synth.plan() if s.key == "p03/red-cup/full/1")
-    sim = motion.simulate(cohort.motion_spec(spec), synth.SEED)
-    missing = np.zeros(sim.t.size, bool)
-    missing[10:14] = True
-    t_rows = writers.legacy_rows(sim, missing, np.random.default_rng(0), frame_column=False)
-    f_rows = writers.legacy_rows(sim, missing, np.random.default_rng(0), frame_column=True)
-    assert len(t_rows) == sim.t.size - 4 and len(f_rows) == sim.t.size  # untracked rows left out / left empty
-    assert f_rows[10:14] == [f"{int(r.split(',')[0])},,," for r in f_rows[10:14]]
-    assert writers.legacy_csv(["1,2", "3,4"]) == b"1,2\n3,4\n"

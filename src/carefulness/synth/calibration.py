@@ -102,16 +102,12 @@ def speeds(pos: np.ndarray, rate_hz: float) -> tuple[np.ndarray, np.ndarray]:
 
 
 def travel(pos: np.ndarray) -> float:
-    """The largest distance between two samples [m] (the diagonal of the bounding box bounds it
-    from above; this is exact: the farthest pair)."""
-    if len(pos) < 2:
-        return 0.0
-    d = pos[:, None, :] - pos[None, :, :] if len(pos) <= 600 else None
-    if d is not None:
-        return float(np.sqrt((d**2).sum(-1)).max())
-    c = pos.mean(0)
-    far = pos[np.argmax(((pos - c) ** 2).sum(1))]
-    return float(np.linalg.norm(pos - far, axis=1).max())
+    """The largest distance between any two samples [m] (exact, in blocks of 256 rows)."""
+    best = 0.0
+    for i in range(0, len(pos), 256):
+        d = pos[i: i + 256, None, :] - pos[None, :, :]
+        best = max(best, float(np.sqrt((d**2).sum(-1)).max(initial=0.0)))
+    return best
 
 
 def trial_figures(pos: np.ndarray, rate_hz: float = 120.0) -> TrialFigures:
@@ -387,7 +383,8 @@ _LOPO = "+-0.10: the notes give +-0.10 (95 %) for 77 trials and 4 folds"
 
 
 def _med(key: str, what: str, real: float, unit: str) -> Figure:
-    return Figure(key, what, f"{real:g} {unit}".strip(), round(real * 0.8, 4), round(real * 1.2, 4), _MED)
+    text = f"{real:.1f}" if unit == "cm" else f"{real:.2f}"
+    return Figure(key, what, f"{text} {unit}", round(real * 0.8, 4), round(real * 1.2, 4), _MED)
 
 
 def _auc(key: str, what: str, real: float) -> Figure:

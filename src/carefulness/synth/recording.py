@@ -360,12 +360,13 @@ def _draw(spec: RecordingSpec, rng: np.random.Generator):
             # cut between the moment the retraction outruns the approach's visible peak and its own peak
             tr = np.arange(0.0, T_n, 0.002)
             vr = 1.875 * (d / T_n) * 16 * (tr / T_n) ** 2 * (1 - tr / T_n) ** 2
+            far = np.cumsum(vr) * 0.002 >= 0.025  # and the hand is more than 2 cm away by then
             if fast:
-                ok = np.flatnonzero(vr >= 1.08 * v_vis)
+                ok = np.flatnonzero((vr >= 1.08 * v_vis) & far)
                 if not ok.size or tr[ok[0]] >= 0.5 * T_n:
                     return "never-outruns"
                 return t_r + tr[ok[0]] + u[5] * (0.5 * T_n - tr[ok[0]]), nxt, hold
-            return t_r + (0.3 + 0.2 * u[5]) * T_n, nxt, hold
+            return t_r + max(float(tr[np.argmax(far)]), (0.3 + 0.2 * u[5]) * T_n), nxt, hold
         return t_r + T_n + max(0.1 + 0.2 * u[5], min(2.0, E_ - hold - T_n)), nxt, hold
 
     # the start
