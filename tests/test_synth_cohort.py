@@ -182,3 +182,32 @@ def test_files_hold_the_simulated_positions(fresh: tuple[Path, list[Path]], key:
     ok = np.isfinite(got).all(axis=1)
     assert ok.mean() > 0.8
     assert np.abs(got[ok] - want[ok]).max() < 2e-6
+
+
+@pytest.mark.parametrize("seed", [synth.SEED, 1, 2])
+def test_the_plan_deals_the_real_proportions(seed: int) -> None:
+    """Cut classes in the proportions of the 77 real recordings, per condition (to within one trial) and
+    roughly per participant; the z-scores of each cell have mean 0 and s.d. 1."""
+    specs = synth.plan(seed)
+    for cond in ("empty", "full"):
+        usable = [s for s in specs if s.task == "handover" and s.condition == cond
+                  and s.reject not in ("near-static", "damaged")]
+        n = len(usable)
+        ends = Counter(s.cut.end for s in usable)
+        starts = Counter(s.cut.start for s in usable)
+        for name, share in cohort.END_SHARE.items():
+            assert abs(ends[name] - n * share / 77) <= 1, (cond, name)
+        for name, share in cohort.START_SHARE.items():
+            assert abs(starts[name] - n * share / 77) <= 1, (cond, name)
+        for p in cohort.PARTICIPANTS[:6]:
+            mine = [s for s in usable if s.participant == p.id]
+            rest = sum(s.cut.end == "rest" for s in mine)
+            assert abs(rest - len(mine) * 45 / 77) <= 2.5, (p.id, cond)
+    cells: dict[tuple[str, str, str], list[tuple[float, float, float]]] = {}
+    for s in specs:
+        if s.strata is not None:
+            cells.setdefault((s.participant, s.object, s.condition), []).append(s.strata)
+    for z in cells.values():
+        zv = np.array([x[0] for x in z])
+        assert abs(zv.mean()) < 1e-9 and (len(zv) < 2 or abs(zv.std() - 1) < 1e-9)
+    assert all(s.strata is None for s in specs if s.condition == "half" or s.reject in ("near-static", "damaged"))

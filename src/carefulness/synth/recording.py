@@ -26,6 +26,7 @@ in a fixed order; a draw that misses its cut class is redrawn from the same stre
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -166,11 +167,13 @@ class Recording(Sampled):
 
 # ------------------------------------------------------------------ drawing
 
-def _speed(move_pos, t: np.ndarray) -> np.ndarray:
+def _speed(move_pos: Callable[[np.ndarray], np.ndarray], t: np.ndarray) -> np.ndarray:
+    """Speed [m/s] of a position function of time, by central differences on ``t``."""
     return np.linalg.norm(np.gradient(move_pos(t), t, axis=0), axis=1)
 
 
 def _last_above(v: np.ndarray, t: np.ndarray, thr: float) -> float:
+    """The last time the speed ``v`` is at least ``thr``."""
     above = np.flatnonzero(v >= thr)
     return float(t[above[-1]]) if above.size else float(t[0])
 
@@ -272,7 +275,11 @@ def simulate(spec: RecordingSpec, seed: int) -> Recording:
                        f"missed: {missed}")
 
 
-def _draw(spec: RecordingSpec, rng: np.random.Generator):
+_Next = tuple[float, np.ndarray, float]  # the movement after the approach: (start [s], displacement [m], duration [s])
+_Drawn = tuple[_Stroke, dict, _Next | None, tuple[int, int], dict]  # approach, its draws, next, window, events
+
+
+def _draw(spec: RecordingSpec, rng: np.random.Generator) -> _Drawn | str:
     """One attempt: the underlying motion and the window, or why it misses the class.
 
     Every random number of the attempt is drawn first, in a fixed order; the window is then
@@ -314,7 +321,7 @@ def _draw(spec: RecordingSpec, rng: np.random.Generator):
     if big:
         end = "hold-rest"
 
-    def window(t0: float):
+    def window(t0: float) -> tuple[float, _Next | None, float] | str:
         """(t1, next movement, hold) for a start at t0, or a reason."""
         v_vis = v_pk if t0 <= t_pk else float(np.interp(t0, tt, va))
         A = t_stop - t0
@@ -414,8 +421,8 @@ def _draw(spec: RecordingSpec, rng: np.random.Generator):
     return app, par, nxt, (k0, k1), dict(t_pk=t_pk, v_pk=v_pk, t_stop=t_stop, hold=hold, run_on=E, end=end)
 
 
-def _bodies(spec: RecordingSpec, rng: np.random.Generator, app: _Stroke, par: dict, nxt, ks: tuple[int, int],
-            ev: dict) -> Recording:
+def _bodies(spec: RecordingSpec, rng: np.random.Generator, app: _Stroke, par: dict, nxt: _Next | None,
+            ks: tuple[int, int], ev: dict) -> Recording:
     """Positions and orientations of every body on the window's samples."""
     k0, k1 = ks
     k = np.arange(k0, k1 + 1, dtype=np.int64)
