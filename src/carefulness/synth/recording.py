@@ -462,7 +462,12 @@ def _bodies(spec: RecordingSpec, rng: np.random.Generator, app: _Stroke, par: di
         cup_off = np.array([0.06, 0.0, 0.05])
         cpos = wpos + qrot(wq, cup_off)
         cq = qmul(wq, np.broadcast_to(qexp(np.array([0.0, 0.0, 0.4]))[0], (n, 4)))
-        t_rel = ev["t_stop"] + (max(0.0, ev["hold"]) * rng.uniform(0.3, 0.8) if nxt is not None else rng.uniform(0.1, 0.5))
+        # the receiver takes the cup during the hold, or as the hand turns back without one
+        u_rel = rng.uniform(0.3, 0.8) if nxt is not None else rng.uniform(0.1, 0.5)
+        if nxt is None:
+            t_rel = ev["t_stop"] + u_rel
+        else:
+            t_rel = ev["t_stop"] + ev["hold"] * u_rel if ev["hold"] > 0 else nxt[0]
         rel = t >= t_rel
         if rel.any():  # the receiver takes the cup and carries it away
             i = int(np.argmax(rel))
