@@ -2,7 +2,7 @@
 
 Job: who the virtual participants are (:data:`PARTICIPANTS`: how fast they move,
 how much a full cup slows them, how long their recordings run, their export
-layouts), what the objects do (:data:`OBJECT_WEIGHT`), the plan of files
+layouts), what the objects do (:data:`OBJECT_EFFECT`), the plan of files
 (:func:`plan`: format, unit, cut class and defects of each), the files a person
 would reject (:data:`EXPECTED_REJECTS`); :func:`generate` writes every file
 (motion from :mod:`carefulness.synth.recording`, damage from
@@ -26,7 +26,7 @@ notes hold ``SYNTHETIC``, C3D files a ``SYNTHETIC`` subject, ``participants.tsv`
 Cohort
 ------
 * Handovers: ``p01``..``p06`` x ``red-cup``, ``plastic-cup``, ``champagne`` x
-  ``empty``/``full``, 3 to 6 trials per cell (:data:`COUNTS`); 3 ``half`` trials
+  ``empty``/``full``, 3 to 6 trials per cell (``counts`` of each participant); 3 ``half`` trials
   (cup half full: known, unlabelled) of ``p02`` with the red cup. Tracked: rigid body ``wrist``.
 * Pick and place: ``p07``..``p10`` x ``blue-mug`` x ``empty``/``full`` x 10
   trials. Tracked: rigid body ``cup``, placed near ``[0.45, 0.0, 0.78]`` m.
@@ -52,7 +52,9 @@ import numpy as np
 from carefulness.io.atomic import write_bytes
 from carefulness.synth import calibration, defects, writers
 from carefulness.synth.motion import trial_rng
-from carefulness.synth.recording import END_TEXT, MODEL_TEXT, START_TEXT, Cut, Recording, RecordingSpec, simulate
+from carefulness.synth.recording import (
+    END_TEXT, MODEL_TEXT, START_TEXT, TEMPO_SPEED, Cut, Recording, RecordingSpec, simulate,
+)
 
 SEED = 20201026
 HANDOVER_OBJECTS = ("red-cup", "plastic-cup", "champagne")
@@ -70,8 +72,8 @@ class VirtualParticipant:
     _: KW_ONLY
     speed: float  # offset of the log peak approach speed [log m/s]
     slow: float  # log full/empty peak approach speed, averaged over the objects
-    linger: float  # log full/empty target recording length
-    length: float  # offset of the log target recording length
+    linger: float  # log full/empty run-on time after the approach stops (the recording length follows)
+    length: float  # offset of the log run-on time
     tempo: float  # offset of the log approach duration [log s]
     brisk: float  # log full/empty approach duration (negative: quicker with the full cup)
     elevation_deg: float  # offset of the approach elevation [deg]
@@ -164,19 +166,19 @@ PARTICIPANT = {p.id: p for p in PARTICIPANTS}
 OBJECT_EFFECT = {"red-cup": -0.30, "champagne": 0.08, "plastic-cup": 0.30, "blue-mug": 0.0}
 #: Object offset of the log peak speed (the glass is handled a little more slowly in both conditions).
 OBJECT_SPEED = {"red-cup": 0.0, "champagne": -0.06, "plastic-cup": 0.04, "blue-mug": 0.0}
-#: Per condition: mean log underlying peak speed, approach elevation [deg], profile skew beta,
-#: corrective tail share, tilt [deg], mean and s.d. of the log target recording length.
-LOG_SPEED = -0.78
-SPEED_SD = 0.24
-LOG_DURATION = {"empty": math.log(0.86), "full": math.log(1.08)}
+# The cohort's constants, tuned until every figure of calibration.REAL lands in its band (the README
+# prints the per-trial draws they enter). Per condition where a dict says so.
+LOG_SPEED = -0.78  # mean log underlying peak approach speed, before the participant's offset [log m/s]
+SPEED_SD = 0.24  # its trial-to-trial s.d. within a cell
+LOG_DURATION = {"empty": math.log(0.86), "full": math.log(1.08)}  # mean log approach duration T [log s]
 DURATION_SD = {"empty": 0.16, "full": 0.24}
-ELEVATION = {"empty": 20.0, "full": 52.0}
-BETA = {"empty": 2.1, "full": 3.0}
-TAIL = {"empty": 0.15, "full": 0.2}
-TAIL_RATIO = {"empty": 1.0, "full": 0.85}
-TILT = {"handover": {"empty": 15.0, "full": 4.0}, "pick-place": {"empty": 8.0, "full": 2.0}}
-LOG_POST = {"handover": math.log(0.42), "pick-place": math.log(0.6)}
-POST_SD = {"empty": 0.48, "full": 1.35}
+ELEVATION = {"empty": 20.0, "full": 52.0}  # approach elevation above the horizontal [deg]: the vertical signal
+BETA = {"empty": 2.1, "full": 3.0}  # deceleration skew of the speed profile
+TAIL = {"empty": 0.15, "full": 0.2}  # share of the distance in the slow corrective tail
+TAIL_RATIO = {"empty": 1.0, "full": 0.85}  # the tail's duration / T
+TILT = {"handover": {"empty": 15.0, "full": 4.0}, "pick-place": {"empty": 8.0, "full": 2.0}}  # [deg]
+LOG_POST = {"handover": math.log(0.42), "pick-place": math.log(0.6)}  # mean log run-on time E [log s]
+POST_SD = {"empty": 0.48, "full": 1.35}  # its s.d. (a full cup: some very long recordings)
 FRAME_SAMPLES = (80, 437)  # the tick-logger participant's recordings hold this many samples
 
 #: Cut classes of the real recordings (out of 77): how they start and end (recording.START_TEXT, END_TEXT).
@@ -610,12 +612,15 @@ def readme(truths: list[TrialTruth], seed: int, out: Path | None = None) -> str:
       "cut the same way: half are sub-range exports (frames from the middle of a longer take), half were started "
       "by hand mid-reach (frames from 0).\n\n")
     w("## Virtual participants\n\n| participant | task | trials (empty / full per object) | formats | "
-      "speed offset [log] | full/empty speed [log] | full/empty recording length [log] | traits |\n"
-      "|---|---|---|---|---|---|---|---|\n")
+      "speed[p] | slow[p] | linger[p] | length[p] | tempo[p] | brisk[p] | elevation[p] [deg] | traits |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|\n")
     for p in PARTICIPANTS:
         cells = ", ".join(f"{o} {e}/{f}" for o, (e, f) in p.counts.items()) + (f", red-cup half {p.half}" if p.half else "")
-        w(f"| {p.id} | {p.task} | {cells} | {p.formats} | {p.speed:+.2f} | {p.slow:+.2f} | {p.linger:+.2f} | {p.traits} |\n")
-    w("\nThe slow-down with a full cup is the participant's plus the object's: "
+        w(f"| {p.id} | {p.task} | {cells} | {p.formats} | {p.speed:+.2f} | {p.slow:+.2f} | {p.linger:+.2f} | "
+          f"{p.length:+.2f} | {p.tempo:+.2f} | {p.brisk:+.2f} | {p.elevation_deg:+g} | {p.traits} |\n")
+    w("\nIn logs: speed[p] offsets the peak speed, slow[p] is the slow-down with a full cup (averaged over the cups), "
+      "linger[p] the full/empty run-on time, tempo[p] and brisk[p] the duration offset and its full/empty change "
+      "(negative: quicker with a full cup). The slow-down with a full cup is the participant's plus the object's: "
       + ", ".join(f"`{k}` {v:+.2f}" for k, v in OBJECT_EFFECT.items())
       + " (strong with the red cup, weak with the champagne glass, absent with the plastic cup; the blue mug is "
         "the pick-and-place object). The paper's training split is p01 to p03 with the red cup "
@@ -684,8 +689,8 @@ def _parameters_text() -> str:
         "Per trial (``p`` the participant, ``o`` the object; ``f`` = 0 empty, 1 full, 1/2 half)::\n\n"
         f"    log V = {LOG_SPEED:g} + speed[p] + offset[o] + f (slow[p] + effect[o]) + {SPEED_SD:g} z_v   [m/s]\n"
         f"    log T = log {math.exp(LOG_DURATION[e]):.2f} + f log({math.exp(LOG_DURATION[f]):.2f} / "
-        f"{math.exp(LOG_DURATION[e]):.2f}) + tempo[p] + f brisk[p] + s_T z_T   (s_T {DURATION_SD[e]:g} empty, "
-        f"{DURATION_SD[f]:g} full)\n"
+        f"{math.exp(LOG_DURATION[e]):.2f}) + tempo[p] + f brisk[p] + s_T z_T + {TEMPO_SPEED:g} {SPEED_SD:g} z_v   "
+        f"(s_T {DURATION_SD[e]:g} empty, {DURATION_SD[f]:g} full)\n"
         f"    theta = {ELEVATION[e]:g} + f {ELEVATION[f] - ELEVATION[e]:g} + elevation[p] deg (+ trial noise)\n"
         f"    beta  = {BETA[e]:g} + f {BETA[f] - BETA[e]:g};  c = {TAIL[e]:g} + f {TAIL[f] - TAIL[e]:g};  "
         f"tail duration / T = {TAIL_RATIO[e]:g} + f ({TAIL_RATIO[f] - TAIL_RATIO[e]:g})\n"
