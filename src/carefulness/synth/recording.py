@@ -221,11 +221,13 @@ def _approach(spec: RecordingSpec, rng: np.random.Generator) -> tuple[_Stroke, d
         lift = rng.uniform(0.02, 0.05)
     side = unit(np.cross(u, rng.normal(0, 1, 3)))
     bow_frac = min(0.25, max(0.03, rng.normal(BOW, 0.04)))
-    # the distance that gives the peak speed V in the duration T (profile, bow and lift scale with D)
-    m = Move(0.0, T, np.zeros(3), u, alpha, beta, lift / 0.25, None, 0.0, tail, sub_start, sub_ratio * T)
-    tt = np.linspace(0.0, m.total, 1500)
-    per_m = float(_speed(_Stroke(m, side * bow_frac).disp, tt).max())  # peak speed per metre of D
-    D = V / per_m
+    # the distance that gives the peak speed V in the duration T (the profile and the bow scale with D,
+    # the lift does not: a few corrections)
+    D = 0.25
+    for _ in range(4):
+        m = Move(0.0, T, np.zeros(3), D * u, alpha, beta, lift, None, 0.0, tail, sub_start, sub_ratio * T)
+        tt = np.linspace(0.0, m.total, 1500)
+        D *= V / float(_speed(_Stroke(m, side * bow_frac * D).disp, tt).max())
     m = Move(0.0, T, np.zeros(3), D * u, alpha, beta, lift, None, 0.0, tail, sub_start, sub_ratio * T)
     return _Stroke(m, side * bow_frac * D), dict(V=V, D=D, alpha=alpha, beta=beta, tail=tail, elev=elev, u=u, T=T)
 
