@@ -9,7 +9,7 @@ Definitions follow the aggregate figures of real handover captures (units SI):
 * ``mean_speed``: the reach's path length over its duration [m/s];
 * ``peak_deceleration``: the largest rate of fall of the speed during the
   reach [m/s^2] (its derivative by a quadratic Savitzky-Golay filter over 0.1 s);
-* ``z_excursion``: the reach's vertical range, max z - min z [m] (capture frame, Z up);
+* ``z_excursion``: the recording's vertical range, max z - min z [m] (capture frame, Z up);
 * ``straight_reach``: the reach's straight-line length, |end - start| [m];
 * ``path_chord``: path length over straight-line length (1 = straight);
 
@@ -78,7 +78,7 @@ def trial_features(seg: Segment) -> dict[str, float]:
         "first_speed": float(seg.first_speed),
         "mean_speed": path / seg.duration_s if seg.duration_s > 0 else 0.0,
         "peak_deceleration": float(max(0.0, -float(dspeed.min()))),
-        "z_excursion": float(seg.position[:, 2].max() - seg.position[:, 2].min()),
+        "z_excursion": float(seg.recording_z_range),
         "straight_reach": chord,
         "path_chord": path / chord if chord > 1e-9 else 1.0,
     }

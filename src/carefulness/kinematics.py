@@ -639,6 +639,8 @@ class Segment:
             recording (0 = its first sample).
         fastest_time_frac: time of the recording's fastest sample, as a
             fraction of the recording.
+        recording_z_range: the recording's vertical range, max z - min z [m]
+            (capture frame, Z up).
     """
 
     t: np.ndarray
@@ -667,6 +669,7 @@ class Segment:
     after_stop_peak_speed: float = 0.0
     peak_time_frac: float = 0.0
     fastest_time_frac: float = 0.0
+    recording_z_range: float = 0.0
 
     @property
     def n_steps(self) -> int:
@@ -837,6 +840,7 @@ def process_trial(
         after_stop_peak_speed=float(speed[b:].max()),
         peak_time_frac=float((a + int(np.argmax(speed[a : b + 1]))) / max(1, speed.size - 1)),
         fastest_time_frac=float(int(np.argmax(speed)) / max(1, speed.size - 1)),
+        recording_z_range=float(ps[:, 2].max() - ps[:, 2].min()),
     )
 
 

@@ -197,7 +197,7 @@ def kinematics_participant(
         try:
             seg = params_by_task[trial.task].process(trial)
         except KinematicsError as err:
-            rows.append(reject(row, f"{r.source}: {err}", strict=strict))
+            rows.append(reject(row, f"{r.source}: {err.reason}", strict=strict))
             continue
         done.append((trial, seg))
         rows.append(row)

@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 import polars as pl
 
-__all__ = ["N_REAL", "REAL_CONDITIONS", "REAL_CUTS", "REAL_THRESHOLDS", "auc", "lopo_threshold_accuracy", "lopo_threshold_predictions",
+__all__ = ["N_REAL", "REAL_CONDITIONS", "REAL_CUTS", "REAL_THRESHOLDS", "WHY_OUT", "auc", "lopo_threshold_accuracy", "lopo_threshold_predictions",
            "reality_markdown", "reality_table"]
 
 #: Number of real recordings the figures come from.
@@ -144,9 +144,25 @@ def lopo_threshold_accuracy(values: np.ndarray, full: np.ndarray, groups: np.nda
     return _balanced_accuracy(lopo_threshold_predictions(values, full, groups), np.asarray(full, bool))
 
 
-def _row(kind: str, figure: str, unit: str, real: float, ours: float, lo: float, hi: float, n: int) -> dict:
+#: Why a figure measured by this pipeline may differ from the real one although the data match it:
+#: the definitions behind the real figures are known only in words. Shown under the table for a figure
+#: that lands outside its range.
+WHY_OUT: dict[str, str] = {
+    "peak_early": "the pipeline finds the approach's peak on its Savitzky-Golay speed (0.1 s, centred), which "
+                  "at a recording's first samples (a recording that starts near the peak) fits the edge and "
+                  "can put the peak a few samples later, past the first 10 %",
+    "moves_away": "the pipeline's main stop is where its speed falls under offset_speed (0.03 m/s, "
+                  "hysteresis) or the path turns back: later than a stop at 0.05 m/s, so less of the motion "
+                  "is after it",
+    "duration_s": "the pipeline's main movement ends when its speed falls under offset_speed (0.03 m/s, "
+                  "hysteresis), later than at 0.05 m/s: the slow end of a careful approach counts",
+}
+
+
+def _row(kind: str, figure: str, unit: str, real: float, ours: float, lo: float, hi: float, n: int,
+         key: str = "") -> dict:
     inside = bool(np.isfinite(ours) and lo - 1e-12 <= ours <= hi + 1e-12)
-    return {"kind": kind, "figure": figure, "unit": unit, "real": real, "ours": ours, "range_lo": lo,
+    return {"kind": kind, "key": key, "figure": figure, "unit": unit, "real": real, "ours": ours, "range_lo": lo,
             "range_hi": hi, "inside": inside, "n_trials": n}
 
 
@@ -164,23 +180,23 @@ def reality_table(summary: pl.DataFrame) -> pl.DataFrame:
     for name, (k, text) in REAL_CUTS.items():
         lo, hi = _wilson(k, N_REAL)
         ours = float(d[name].mean()) if n else math.nan
-        rows.append(_row("cut", f"{text}", "share", k / N_REAL, ours, lo, hi, n))
+        rows.append(_row("cut", f"{text}", "share", k / N_REAL, ours, lo, hi, n, name))
     for name, rc in REAL_CONDITIONS.items():
         v = d[name].to_numpy().astype(float) * rc.scale if n else np.zeros(0)
         for cond, is_full, real in (("empty", False, rc.empty), ("full", True, rc.full)):
             sel = v[full == is_full]
             ours = float(np.median(sel)) if sel.size else math.nan
             rows.append(_row("median", f"{rc.label}, {cond}", rc.unit, real, ours,
-                             real * math.exp(-rc.band), real * math.exp(rc.band), int(sel.size)))
+                             real * math.exp(-rc.band), real * math.exp(rc.band), int(sel.size), name))
         for how, real, g in (("pooled", rc.auc_pooled, None), ("within participant", rc.auc_within, groups)):
             ours = auc(v, full, g) if n else math.nan
             rows.append(_row("auc", f"{rc.label}, AUC {how}", "", real, ours, real - _SCORE_BAND,
-                             real + _SCORE_BAND, n))
+                             real + _SCORE_BAND, n, name))
     for name, real in REAL_THRESHOLDS.items():
         v = d[name].to_numpy().astype(float) if n else np.zeros(0)
         ours = lopo_threshold_accuracy(v, full, groups) if n else math.nan
         rows.append(_row("classifier", f"{REAL_CONDITIONS[name].label} threshold, balanced accuracy (LOPO)", "",
-                         real, ours, real - _SCORE_BAND, real + _SCORE_BAND, n))
+                         real, ours, real - _SCORE_BAND, real + _SCORE_BAND, n, name))
     return pl.DataFrame(rows).with_columns(
         *(pl.col(c).round(4) for c in ("real", "ours", "range_lo", "range_hi"))
     )
@@ -206,5 +222,13 @@ def reality_markdown(table: pl.DataFrame, synthetic: bool, notes: Sequence[str] 
                    f"{rng} | {'yes' if r['inside'] else '**no**'} |")
     n_in = int(table["inside"].sum()) if table.height else 0
     out += ["", f"{n_in} of {table.height} figures inside the real range."]
+    why = []
+    if table.height and "key" in table.columns:
+        for r in table.filter(~pl.col("inside")).iter_rows(named=True):
+            if r["key"] in WHY_OUT and WHY_OUT[r["key"]] not in why:
+                why.append(WHY_OUT[r["key"]])
+    if why:
+        out += ["", "Why some figures fall outside (the real figures' definitions are known only in words):"]
+        out += [f"- {w}." for w in why]
     out += [f"- {n}" for n in notes]
     return "\n".join(out) + "\n"
