@@ -107,8 +107,8 @@ SUMMARY: Columns = (
 #: causal commitment (``decision_time_s`` [s] since the recording's first sample
 #: in causal mode, since the reach's onset in offline mode; null when
 #: undecided); ``lock_in_*``: the step after which the label never changes
-#: (known only in hindsight). ``motion_s`` [s]: the classified motion's last
-#: step time.
+#: (known only in hindsight). ``first_step``: the table step the classifier
+#: first saw (causal: the onset); ``motion_s`` [s]: its last step's time.
 PREDICTIONS: Columns = (
     *((k, "str") for k in TRIAL_KEY),
     ("task", "str"),
@@ -127,6 +127,7 @@ PREDICTIONS: Columns = (
     ("decision_p", "f64"),
     ("lock_in_step", "i64"),
     ("lock_in_time_s", "f64"),
+    ("first_step", "i64"),
     ("n_steps", "i64"),
     ("motion_s", "f64"),
 )

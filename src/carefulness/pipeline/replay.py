@@ -110,7 +110,8 @@ def _rows(
                 "decision_step": tr.step0 + ds if ds >= 0 else None,
                 "decision_time_s": float(tr.t[ds]) if ds >= 0 else None,
                 "decision_p": float(o.decision_p[i]) if ds >= 0 else None,
-                "lock_in_step": tr.step0 + li, "lock_in_time_s": float(tr.t[li]), "n_steps": tr.n_steps,
+                "lock_in_step": tr.step0 + li, "lock_in_time_s": float(tr.t[li]), "first_step": tr.step0,
+                "n_steps": tr.n_steps,
                 "motion_s": float(tr.t[-1]),
             })
             # one grid for every trial: after its motion ends, a trial keeps its last prediction

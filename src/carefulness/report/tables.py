@@ -225,12 +225,13 @@ def decision_table(pred: pl.DataFrame) -> pl.DataFrame:
         .agg(
             pl.len().alias("n_trials"),
             pl.col("decided").mean().round(4).alias("share_decided"),
-            (pl.col("decision_step") == 0).fill_null(False).mean().round(4).alias("share_decided_at_first_step"),
+            (pl.col("decision_step") == pl.col("first_step")).fill_null(False).mean().round(4)
+            .alias("share_decided_at_first_step"),
             pl.col("decision_time_s").median().round(4).alias("decision_time_median_s"),
             (pl.col("decision_time_s") / pl.col("motion_s")).median().round(4).alias("decision_at_fraction_of_motion"),
             (pl.col("decision_label") == pl.col("true_label")).fill_null(False).mean().round(4)
             .alias("share_decided_and_right"),
-            (pl.col("lock_in_step") == 0).mean().round(4).alias("share_locked_in_at_first_step"),
+            (pl.col("lock_in_step") == pl.col("first_step")).mean().round(4).alias("share_locked_in_at_first_step"),
             pl.col("lock_in_time_s").median().round(4).alias("lock_in_time_median_s"),
         )
         .sort(["fold", "mode", "classifier", "split"])
