@@ -147,7 +147,7 @@ selection:
 evaluation:
   # Beside the paper's split: leave-one-participant-out, every trial predicted
   # by models and classifiers that never saw its participant (one fold per
-  # participant of the pool, trained on the others; lopo-all, trained on the
+  # participant of the pool, trained on the others; pool, trained on the
   # whole pool, for the participants outside it, e.g. pick and place).
   lopo: true
   # Tasks whose participants make the leave-one-participant-out pool.

@@ -47,9 +47,9 @@ def split_expr(cfg: dict[str, Any]):  # -> polars.Expr
     )
 
 
-#: The paper's split as a fold name; leave-one-participant-out folds are ``lopo-<participant>`` and ``lopo-all``.
+#: The paper's split as a fold name; leave-one-participant-out folds are ``lopo-<participant>`` and ``pool``.
 PAPER_FOLD = "paper"
-LOPO_ALL = "lopo-all"
+LOPO_ALL = "pool"  # never a "lopo-<participant>" name, whatever the participants are called
 
 
 @dataclass(frozen=True)
@@ -57,7 +57,7 @@ class Fold:
     """Who trains a fold's models and classifiers: participants, and (paper split only) objects.
 
     ``objects`` None means every object. ``held_out`` is the participant the
-    fold leaves out (None for the paper's split and for ``lopo-all``, which
+    fold leaves out (None for the paper's split and for ``pool``, which
     predicts the participants outside the training pool, e.g. pick and place).
     """
 
@@ -72,7 +72,7 @@ def folds(cfg: dict[str, Any], tasks: dict[str, str]) -> dict[str, Fold]:
 
     ``tasks``: participant -> task (participants.tsv). The LOPO pool is the
     participants of the tasks ``evaluation.lopo_train_tasks``: fold
-    ``lopo-<p>`` trains on the pool without ``p``; ``lopo-all`` on the whole
+    ``lopo-<p>`` trains on the pool without ``p``; ``pool`` on the whole
     pool, for the participants outside it. So every trial is predicted by
     models and classifiers that never saw its participant.
     """

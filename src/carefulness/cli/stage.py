@@ -79,7 +79,7 @@ def collect(
 
 @app.command("fold-data")
 def fold_data(
-    fold: Annotated[str, typer.Argument(help="The fold's name (paper, lopo-<participant>, lopo-all).")],
+    fold: Annotated[str, typer.Argument(help="The fold's name (paper, lopo-<participant>, pool).")],
     participant: Annotated[list[str], typer.Option(help="A training participant of the fold (repeat for each).")],
     steps: Annotated[list[Path], typer.Option(help="A training participant's per-step table (repeat for each).")],
     stream: Annotated[list[Path], typer.Option(help="A training participant's causal streams (repeat for each).")],
@@ -98,7 +98,7 @@ def fold_data(
 
 @app.command("fit")
 def fit(
-    fold: Annotated[str, typer.Argument(help="The fold's name (paper, lopo-<participant>, lopo-all).")],
+    fold: Annotated[str, typer.Argument(help="The fold's name (paper, lopo-<participant>, pool).")],
     participant: Annotated[list[str], typer.Option(help="A training participant of the fold (repeat for each).")],
     train: Annotated[Path, typer.Option(help="The fold's training steps (results/folds/<fold>/train.parquet).")],
     stream: Annotated[Path, typer.Option(help="The fold's training streams (results/folds/<fold>/train_stream.parquet).")],
