@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import os
 import stat
 from pathlib import Path
@@ -110,3 +111,137 @@ def test_two_writes_same_folder_do_not_collide(tmp_path: Path) -> None:
         tb.write_text("B")
     assert a.read_text() == "A" and b.read_text() == "B"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.txt", "b.txt"]
+
+
+# --------------------------------------------------------------------------- durability
+
+
+class _Calls:
+    """Records the real fsync and rename calls (as the paths they act on), in order; the calls still happen."""
+
+    def __init__(self, monkeypatch: pytest.MonkeyPatch) -> None:
+        self.events: list[tuple[str, str]] = []
+        real_fsync, real_replace = os.fsync, os.replace
+
+        def fsync(fd: int) -> None:
+            self.events.append(("fsync", os.readlink(f"/proc/self/fd/{fd}")))
+            real_fsync(fd)
+
+        def replace(src, dst) -> None:  # noqa: ANN001
+            self.events.append(("replace", f"{src} -> {dst}"))
+            real_replace(src, dst)
+
+        monkeypatch.setattr(os, "fsync", fsync)
+        monkeypatch.setattr(os, "replace", replace)
+
+
+@pytest.mark.skipif(not Path("/proc/self/fd").is_dir(), reason="needs /proc to name the fsynced files")
+def test_file_is_fsynced_before_the_rename_and_the_folder_after(tmp_path: Path,
+                                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    target = tmp_path / "new" / "deeper" / "table.csv"
+    calls = _Calls(monkeypatch)
+    with atomic.atomic_path(target) as tmp:
+        tmp.write_text("a\n")
+    folder, new, root = str(target.parent), str(target.parent.parent), str(tmp_path)
+    assert calls.events == [
+        ("fsync", str(tmp)),  # the data reaches the disk under the temporary name
+        ("replace", f"{tmp} -> {target}"),  # then it takes the final name
+        ("fsync", folder),  # and the rename is made durable
+        ("fsync", new),  # as are the entries of the folders it created
+        ("fsync", root),
+    ]
+
+
+def test_stale_temporaries_of_the_target_are_removed(tmp_path: Path) -> None:
+    """A writer killed by SIGKILL leaves its temporary; the next write of the same target removes it."""
+    target = tmp_path / "trials.parquet"
+    stale = tmp_path / ".trials.k3j_9x2a.tmp.parquet"
+    stale.write_bytes(b"PAR1 half")
+    others = [tmp_path / ".summary.k3j_9x2a.tmp.parquet",  # another target's: that job may still run
+              tmp_path / ".trials.k3j_9x2a.tmp.csv",  # another suffix, another target
+              tmp_path / ".trials.parquet.user-note"]
+    for o in others:
+        o.write_text("keep")
+    atomic.write_bytes(target, b"PAR1 full")
+    assert target.read_bytes() == b"PAR1 full"
+    assert not stale.exists()
+    assert all(o.read_text() == "keep" for o in others)
+
+
+def test_os_error_while_writing_names_the_target_not_the_temporary(tmp_path: Path) -> None:
+    target = tmp_path / "out.bin"
+    with pytest.raises(OSError) as info:
+        with atomic.atomic_path(target) as tmp:
+            raise OSError(5, "Input/output error")  # as a write() fails: no file name
+    assert info.value.filename == str(target) and info.value.errno == 5
+    assert str(info.value) == f"[Errno 5] Input/output error: '{target}'"
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_deliberate_refusal_is_not_a_write_failure(tmp_path: Path) -> None:
+    from carefulness.errors import StageError
+
+    with pytest.raises(StageError, match="nothing to write"):
+        with atomic.atomic_path(tmp_path / "x.csv"):
+            raise StageError("nothing to write")
+
+
+# --------------------------------------------------------------------------- a full disk
+
+
+@pytest.fixture()
+def full_disk(tmp_path: Path):
+    from _tmpfs import fill, small_tmpfs
+
+    with small_tmpfs(tmp_path / "disk", "256k") as disk:
+        fill(disk)
+        yield disk
+
+
+def test_full_disk_plain_write_is_enospc_naming_the_target(full_disk: Path) -> None:
+    target = full_disk / "sub" / "notes.md"
+    with pytest.raises(OSError) as info:
+        atomic.write_text(target, "x" * 100_000)
+    assert info.value.errno == errno.ENOSPC and info.value.filename == str(target)
+    assert sorted(p.name for p in full_disk.iterdir()) == ["filler", "sub"] and list(target.parent.iterdir()) == []
+
+
+def test_full_disk_polars_parquet_is_enospc_naming_the_target(full_disk: Path) -> None:
+    """polars raises ComputeError('... No space left on device (os error 28)'); the caller sees ENOSPC and the file."""
+    import numpy as np
+    import polars as pl
+
+    from carefulness.io.tables import write_parquet
+
+    target = full_disk / "trials.parquet"
+    with pytest.raises(OSError) as info:
+        write_parquet(pl.DataFrame({"x": np.arange(200_000, dtype=float)}), target)
+    assert info.value.errno == errno.ENOSPC and info.value.filename == str(target)
+    assert type(info.value.__cause__).__name__ == "ComputeError"
+    assert sorted(p.name for p in full_disk.iterdir()) == ["filler"]
+
+
+def test_full_disk_rerun_recording_is_enospc_naming_the_target(full_disk: Path) -> None:
+    """Rerun's writer thread fails with 'File-writer thread shut down prematurely', not naming the disk."""
+    import numpy as np
+    import rerun as rr
+
+    target = full_disk / "trial.rrd"
+    with pytest.raises(OSError) as info:
+        with atomic.atomic_path(target) as tmp:
+            rec = rr.RecordingStream("carefulness:test", recording_id="full-disk")
+            rec.save(tmp)
+            for i in range(200):
+                rec.log("points", rr.Points3D(np.full((100, 3), float(i))))
+            rec.flush()
+    assert info.value.errno == errno.ENOSPC and info.value.filename == str(target)
+    assert sorted(p.name for p in full_disk.iterdir()) == ["filler"]
+
+
+def test_disk_full_reads_the_exception_chain_and_the_free_space(tmp_path: Path) -> None:
+    assert atomic.disk_full(OSError(errno.ENOSPC, "No space left on device"), tmp_path)
+    wrapped = RuntimeError("writer failed")
+    wrapped.__cause__ = OSError(errno.EDQUOT, "Disk quota exceeded")
+    assert atomic.disk_full(wrapped, tmp_path)
+    assert atomic.disk_full(ValueError("IO error: No space left on device (os error 28)"), tmp_path)
+    assert not atomic.disk_full(ValueError("bad value"), tmp_path)  # tmp_path has room
