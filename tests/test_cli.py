@@ -121,3 +121,62 @@ def test_every_command_names_the_bad_input_in_one_line(
     _, line = one_error(capsys, *args)
     assert line.startswith(f"error: {culprit}"), line
     assert not (files["out"] / "models" / "careful.json").exists()
+
+
+# --------------------------------------------------------------------------- a full disk
+
+
+ENOSPC = "no space left on device (free some space, or point results: at a larger disk)"
+TRIAL = REPO / "logs" / "p01" / "red-cup" / "full" / "1.csv"
+
+
+@pytest.fixture()
+def full_disk(tmp_path: Path):
+    from _tmpfs import fill, small_tmpfs
+
+    with small_tmpfs(tmp_path / "disk", "256k") as disk:
+        fill(disk)
+        yield disk
+
+
+def test_full_disk_names_the_output_file(capsys: pytest.CaptureFixture[str], tmp_path: Path,
+                                         full_disk: Path) -> None:
+    trial = tmp_path / "trial.mcap"
+    assert main(["ingest", str(TRIAL), "-o", str(trial), "--config", str(CONFIG)]) == 0
+    capsys.readouterr()
+    out = full_disk / "export" / "trial.csv"
+    code, line = one_error(capsys, "export", trial, "-o", out)
+    assert code == 1 and line == f"error: {out}: {ENOSPC}"
+    mcap_out = full_disk / "again.mcap"
+    code, line = one_error(capsys, "ingest", TRIAL, "-o", mcap_out, "--config", CONFIG)
+    assert code == 1 and line == f"error: {mcap_out}: {ENOSPC}"
+    assert sorted(p.name for p in full_disk.rglob("*")) == ["export", "filler"]  # no partial output
+
+
+def _job(args: list[str], log: Path) -> tuple[int, str]:
+    """Run the CLI as a workflow job does (common.smk's shell prefix): output into ``log``, the terminal's
+    stderr handed over as fd 3. Returns the status and what reached the terminal."""
+    import os
+    import shlex
+    import subprocess
+    import sys
+
+    exe = Path(sys.executable).parent / "carefulness"
+    cmd = f"exec 3>&2; export CAREFULNESS_ERROR_FD=3; {shlex.quote(str(exe))} {shlex.join(args)} > {shlex.quote(str(log))} 2>&1"
+    res = subprocess.run(["bash", "-c", cmd], capture_output=True, text=True, timeout=120, env=dict(os.environ))
+    return res.returncode, res.stderr
+
+
+def test_a_log_on_a_full_disk_still_gets_the_error_to_the_terminal(tmp_path: Path, full_disk: Path) -> None:
+    """The job's log cannot take the error line: it goes to the workflow's error descriptor instead."""
+    missing = tmp_path / "missing.parquet"
+    code, said = _job(["stage", "fit", str(missing), "-o", str(tmp_path / "m"), "--config", str(CONFIG)],
+                      full_disk / "fit.log")
+    assert code == 1 and said == f"error: {missing}: no such file\n"
+    # A command that succeeds but cannot write its output line to the log: the log is named.
+    trial = tmp_path / "trial.mcap"
+    assert main(["ingest", str(TRIAL), "-o", str(trial), "--config", str(CONFIG)]) == 0
+    log = full_disk / "inspect.log"
+    code, said = _job(["inspect", str(trial)], log)
+    assert code == 1 and said == f"error: {log}: {ENOSPC}\n"
+    assert log.stat().st_size == 0

@@ -39,19 +39,100 @@ app.add_typer(bench.app, name="bench")
 _ClickException: type[Exception] = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
 
 
-def _error(message: str) -> None:
-    typer.echo(f"error: {message}", err=True)
+#: The workflow's jobs write their output to a log file (``> log 2>&1``). Their rules also hand each job
+#: the terminal's stderr as this file descriptor (``workflow/rules/common.smk``): when the error line
+#: cannot be written to the log (the log sits on a full disk), it goes there instead.
+ERROR_FD_ENV = "CAREFULNESS_ERROR_FD"
+_FULL_DISK = (errno.ENOSPC, errno.EDQUOT)
+_STREAMS = ((1, "stdout"), (2, "stderr"))
+
+
+def _stream_target(fd: int) -> str | None:
+    """The regular file an output stream (fd 1 or 2) writes to, if it is one (a job's log)."""
+    import os
+    import stat
+
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            return None
+        return os.readlink(f"/proc/self/fd/{fd}")
+    except OSError:
+        return None
+
+
+def _full_stream(exc: OSError) -> str | None:
+    """The log (stdout's or stderr's file) whose full disk raised ``exc``, when a write to it did."""
+    import os
+
+    from carefulness.io.atomic import FULL_DISK_BYTES
+
+    if exc.filename is not None or exc.errno not in _FULL_DISK:
+        return None
+    for fd, _name in _STREAMS:
+        target = _stream_target(fd)
+        if target is None:
+            continue
+        try:
+            st = os.fstatvfs(fd)
+        except OSError:
+            continue
+        if st.f_bavail * st.f_frsize < FULL_DISK_BYTES or st.f_bfree * st.f_frsize < FULL_DISK_BYTES:
+            return target
+    return None
 
 
 def _os_error(exc: OSError) -> str:
     """``<file>: <reason>`` of an OSError (ENOSPC included), or its reason alone."""
     reason = exc.strerror or str(exc) or type(exc).__name__
-    if exc.errno == errno.ENOSPC:
+    filename = exc.filename if exc.filename is not None else _full_stream(exc)
+    if exc.errno in _FULL_DISK:
         reason = "no space left on device (free some space, or point results: at a larger disk)"
-    if exc.filename is not None:
-        where = f"{exc.filename} -> {exc.filename2}" if exc.filename2 is not None else str(exc.filename)
+    if filename is not None:
+        where = f"{filename} -> {exc.filename2}" if exc.filename2 is not None else str(filename)
         return f"{where}: {reason}"
     return reason
+
+
+def _flush_streams() -> None:
+    """Flush stdout and stderr, so that a log on a full disk fails here, inside the one error path."""
+    for stream in (sys.stdout, sys.stderr):
+        if stream is not None:
+            stream.flush()
+
+
+def _silence_broken_streams() -> None:
+    """Point stdout and stderr at /dev/null when they cannot be written (a full disk): Python's exit
+    would otherwise try to flush them again and print 'Exception ignored' where nobody reads it."""
+    import os
+
+    for fd, name in _STREAMS:
+        stream = getattr(sys, name)
+        try:
+            if stream is not None:
+                stream.flush()
+        except (OSError, ValueError):
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, fd)
+            os.close(devnull)
+
+
+def _error(message: str) -> None:
+    """Print ``error: <message>`` on stderr; if stderr cannot take it, on the workflow's error descriptor."""
+    import os
+
+    line = f"error: {message}\n"
+    try:
+        sys.stderr.write(line)
+        sys.stderr.flush()
+        return
+    except (OSError, ValueError):
+        pass
+    fd = os.environ.get(ERROR_FD_ENV, "")
+    if fd.isdigit():
+        try:
+            os.write(int(fd), line.encode("utf-8", "replace"))
+        except OSError:
+            pass
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -59,26 +140,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     from carefulness.errors import CarefulnessError
 
     command = typer.main.get_command(app)
+    message: str | None = None
+    code = 0
     try:
         rv = command.main(args=list(argv) if argv is not None else None, prog_name="carefulness",
                           standalone_mode=False)
+        code = rv if isinstance(rv, int) else 0
+        _flush_streams()
     except CarefulnessError as exc:
-        _error(str(exc))
-        return 1
+        message, code = str(exc), 1
     except _ClickException as exc:
         message = exc.format_message()  # type: ignore[attr-defined]
         if not message:  # "carefulness" or a group alone: the help was shown
             return 0
         ctx = getattr(exc, "ctx", None)
-        _error(f"{ctx.command_path}: {message}" if ctx is not None else message)
-        return int(getattr(exc, "exit_code", 2))
+        if ctx is not None:
+            message = f"{ctx.command_path}: {message}"
+        code = int(getattr(exc, "exit_code", 2))
     except OSError as exc:
-        _error(_os_error(exc))
-        return 1
+        message, code = _os_error(exc), 1
     except (KeyboardInterrupt, typer.Abort):
-        _error("interrupted")
-        return 130
-    return rv if isinstance(rv, int) else 0
+        message, code = "interrupted", 130
+    if message is not None:
+        _error(message)
+        _silence_broken_streams()
+    return code
 
 
 def run() -> None:  # pragma: no cover - the console-script entry point
