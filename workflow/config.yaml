@@ -41,6 +41,36 @@ ingest:
   # labs whose frame column is the capture clock. Each trial's metadata says
   # how its clock was obtained.
   legacy_frame_column: ticks
+  # Plausibility: what a human arm in a capture volume can do. A file outside
+  # these limits is rejected, with its line, the value and the limit (a
+  # constant offset, or a length unit or frame rate the file does not state,
+  # scales every sample and lands far outside them).
+  # Every tracked coordinate lies within +-this of the capture frame's
+  # origin [m]. Lab capture volumes span a few metres (the demo cohort: at
+  # most 1.3 m); a file in millimetres read as metres is 1000x off.
+  max_abs_position_m: 20.0
+  # Speed and acceleration are not judged sample by sample: a marker glitch
+  # (real captures: single-frame jumps of 14 to 17 cm after a frozen marker;
+  # the demo cohort: up to 40 cm) gives one-frame speeds of tens of m/s and
+  # accelerations of hundreds of m/s^2 (the demo cohort's worst: 8 m/s and
+  # 250 m/s^2), and the kinematics stage repairs it. Both are finite
+  # differences over plausibility_baseline_s [s] (not one frame, so the
+  # capture noise, 0.25 mm, stays near 0.1 m/s^2 at any frame rate), and a
+  # limit is broken only where more than half of a plausibility_window_s [s]
+  # window exceeds it: a glitch touches about 2 baselines (0.1 s) of a 0.5 s
+  # window, a wrong unit or rate the whole motion.
+  plausibility_baseline_s: 0.05
+  plausibility_window_s: 0.5
+  # Sustained speed limit [m/s]: real handover wrists peak at 0.29 (full) and
+  # 0.43 m/s (empty) in the median trial and at most a few m/s; the demo
+  # cohort's highest 0.5 s median is 0.78 m/s. Centimetres read as metres move
+  # 100x faster.
+  max_speed_m_s: 10.0
+  # Sustained acceleration limit [m/s^2]: real peak decelerations are about
+  # 1 m/s^2, the demo cohort's highest 0.5 s median is 4.7 m/s^2; 50 m/s^2
+  # held for a quarter of a second would take a hand from rest to 12 m/s. A
+  # frame rate 10x too high multiplies accelerations by 100.
+  max_accel_m_s2: 50.0
 
 kinematics:
   # Output rate of results/trials.parquet [Hz].

@@ -41,12 +41,18 @@ properties:
   ingest:
     type: object
     additionalProperties: false
-    required: [max_gap_s, min_samples, max_file_mb, legacy_frame_column]
+    required: [max_gap_s, min_samples, max_file_mb, legacy_frame_column, max_abs_position_m,
+               plausibility_baseline_s, plausibility_window_s, max_speed_m_s, max_accel_m_s2]
     properties:
       max_gap_s: {type: number, exclusiveMinimum: 0}
       min_samples: {type: integer, minimum: 2}
       max_file_mb: {type: number, exclusiveMinimum: 0}
       legacy_frame_column: {enum: [ticks, capture]}
+      max_abs_position_m: {type: number, exclusiveMinimum: 0, description: "half-width of the capture volume [m]"}
+      plausibility_baseline_s: {type: number, exclusiveMinimum: 0, description: "finite-difference baseline of speed and acceleration [s]"}
+      plausibility_window_s: {type: number, exclusiveMinimum: 0, description: "window whose median must stay within the limits [s]"}
+      max_speed_m_s: {type: number, exclusiveMinimum: 0, description: "sustained speed limit [m/s]"}
+      max_accel_m_s2: {type: number, exclusiveMinimum: 0, description: "sustained acceleration limit [m/s^2]"}
   kinematics:
     type: object
     additionalProperties: false

@@ -14,11 +14,15 @@ import os
 import stat
 import threading
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from carefulness.errors import LogFormatError
 from carefulness.io.layout import check_layout, discover_trials, identity_from_path, read_participants
 from carefulness.io.sniff import sniff_bytes, sniff_format
 from carefulness.trial import Trial, TrialId
+
+if TYPE_CHECKING:
+    from carefulness.io.validate import Plausibility
 
 __all__ = [
     "FORMATS",
@@ -110,6 +114,7 @@ def read_trial(
     min_samples: int = 24,
     max_file_mb: float = 64,
     legacy_frame_column: str = "ticks",
+    plausibility: Plausibility | None = None,
 ) -> Trial:
     """Read, convert and validate one trial's log.
 
@@ -130,6 +135,9 @@ def read_trial(
         legacy_frame_column: how a legacy ``frame,x,y,z`` file's first column
             is read: ``ticks`` (logger ticks; the tracked rows are consecutive
             samples; the paper's recordings) or ``capture`` (capture frames).
+        plausibility: the limits of what a human arm in a capture volume can
+            do (positions, speed, acceleration; the config's ``ingest``
+            section, ``Plausibility.from_config``); None skips that check.
 
     Returns:
         The trial, with ``source_path`` as given and ``source_sha256`` of the
@@ -138,13 +146,15 @@ def read_trial(
     Raises:
         LogFormatError: for any problem with the file or its content.
     """
-    from carefulness.io.validate import check_samples
+    from carefulness.io.validate import check_plausible, check_samples
 
     path_str = str(path)
     data = _read_bounded(Path(path), max_file_mb)
     digest = _Sha256(data)  # hashes on another core while the file is parsed
     s = read_samples(path_str, data, body=body, rate_hz=rate_hz, legacy_frame_column=legacy_frame_column)
     check_samples(s, path_str, max_gap_s=max_gap_s, min_samples=min_samples)
+    if plausibility is not None:
+        check_plausible(s, path_str, plausibility)
     return Trial(
         id=identity, t=s.t, position=s.position, orientation=s.orientation, frame=s.frame, rate_hz=s.rate_hz,
         body=s.body, source_format=s.source_format, source_path=path_str,

@@ -10,6 +10,7 @@ from carefulness.config import get
 from carefulness.errors import LogFormatError, StageError
 from carefulness.io import mcap, read_trial
 from carefulness.io.layout import discover_trials, identity_from_path, read_participants
+from carefulness.io.validate import Plausibility
 from carefulness.pipeline.manifest import ManifestRow, reject, write_manifest
 
 __all__ = ["ingest_participant", "participant_row", "reader_limits"]
@@ -22,6 +23,7 @@ def reader_limits(cfg: dict[str, Any]) -> dict[str, Any]:
         "min_samples": int(get(cfg, "ingest.min_samples")),
         "max_file_mb": float(get(cfg, "ingest.max_file_mb")),
         "legacy_frame_column": str(get(cfg, "ingest.legacy_frame_column")),
+        "plausibility": Plausibility.from_config(cfg),
     }
 
 
