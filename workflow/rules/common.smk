@@ -1,17 +1,35 @@
-# Shared by every stage: paths, the participants table, and job settings.
+# Shared by every stage: the checks at start, paths, the participants table, and job settings.
 import json
 import os
 import shlex
+import sys
 from pathlib import Path
 
-import pandas as pd
-from snakemake.exceptions import WorkflowError
+from carefulness.config import coerce_overrides, load_schema, participants_problems, schema_problems, workflow_problems
+from carefulness.io.layout import check_layout, read_participants
+
+SCHEMAS = Path(workflow.basedir) / "schemas"
+# The software of every rule (see the file; ./run uses the uv.lock environment).
+ENV = "../envs/carefulness.yaml"
+
+
+def _stop(problems):
+    """Print every problem as one line `error: ...` (as the CLI does) and stop before anything runs."""
+    for p in problems:
+        print(f"error: {p}", file=sys.stderr)
+    sys.exit(1)
+
+
+# --config values arrive as text when nested (snakemake reads them with YAML's
+# BaseLoader): type them as the schema asks, then check the whole config.
+_CONFIG_SCHEMA = load_schema(SCHEMAS / "config.schema.yaml")
+coerce_overrides(config, workflow.config_settings.overwrite_config or {}, _CONFIG_SCHEMA)
+if schema_problems(config, _CONFIG_SCHEMA):
+    _stop(schema_problems(config, _CONFIG_SCHEMA))
 
 LOGS = Path(config["logs"])
 RESULTS = config["results"].rstrip("/")
 PARTICIPANTS_TSV = LOGS / "participants.tsv"
-# The software of every rule (see the file; ./run uses the uv.lock environment).
-ENV = "../envs/carefulness.yaml"
 
 
 def _code_version():
@@ -23,7 +41,7 @@ def _code_version():
     import hashlib
 
     h = hashlib.sha256()
-    src = Path(workflow.basedir) / "src" / "carefulness"
+    src = Path(workflow.basedir).parent / "src" / "carefulness"
     for f in sorted(src.rglob("*")):
         rel = f.relative_to(src)
         # The benchmarks and the cohort generator are not part of any job.
@@ -39,25 +57,81 @@ CODE_VERSION = _code_version()
 
 
 def _read_participants():
-    """logs/participants.tsv, validated; every folder has a row and every row a folder."""
-    if not PARTICIPANTS_TSV.is_file():
-        raise WorkflowError(
-            f"{PARTICIPANTS_TSV}: missing. Each folder under {LOGS}/ needs a row "
-            "(participant<TAB>task<TAB>synthetic<TAB>notes); see README 'Adding a participant'."
-        )
-    table = pd.read_csv(PARTICIPANTS_TSV, sep="\t", dtype=str, keep_default_na=False, comment=None)
-    validate(table, "../schemas/participants.schema.yaml")
-    from carefulness.io.layout import check_layout
+    """logs/participants.tsv, checked (file and line of every problem); every folder has a row and every row a folder.
 
-    problems = check_layout(LOGS)
+    Also checks the config against the logs folder (the training split, see
+    carefulness.config.workflow_problems). Stops the workflow on any problem.
+    """
+    from carefulness.errors import LogFormatError
+
+    problems = list(check_layout(LOGS))
+    rows = []
+    if PARTICIPANTS_TSV.is_file():
+        try:
+            rows = read_participants(PARTICIPANTS_TSV)
+        except LogFormatError:
+            pass  # check_layout named the file and line
+    if rows:
+        problems += participants_problems(PARTICIPANTS_TSV, rows, load_schema(SCHEMAS / "participants.schema.yaml"))
+        problems += workflow_problems(config, rows, LOGS, RESULTS)
     if problems:
-        raise WorkflowError("\n".join(str(p) for p in problems))
-    return table.set_index("participant", drop=False).sort_index()
+        _stop(problems)
+    return {r["participant"]: r for r in sorted(rows, key=lambda r: r["participant"])}
 
 
 PARTICIPANTS = _read_participants()
-PARTICIPANT_IDS = PARTICIPANTS.index.tolist()
-SYNTHETIC = bool((PARTICIPANTS.get("synthetic", pd.Series(dtype=str)) == "yes").any())
+PARTICIPANT_IDS = list(PARTICIPANTS)
+SYNTHETIC = any(r["synthetic"] for r in PARTICIPANTS.values())
+
+# Every job gets the terminal's stderr as fd 3: a job whose log cannot take its
+# error line (the log sits on a full disk) writes it there (carefulness.cli.main).
+shell.prefix("set -euo pipefail; exec 3>&2; export CAREFULNESS_ERROR_FD=3; ")
+
+
+def child_config_args():
+    """This run's --config overrides (but logs and results) and --configfile files, as options for a snakemake
+    that a job starts (the rule graph): it then reads the same config, and passes the same checks at start."""
+    items = sorted((workflow.config_settings.overwrite_config or {}).items())
+    out = [shlex.quote(f"{k}={json.dumps(v)}") for k, v in items if k not in ("logs", "results")]
+    files = [shlex.quote(str(Path(f).resolve())) for f in (workflow.overwrite_configfiles or [])]
+    if files:
+        out += ["--configfile", *files]
+    return " ".join(out)
+
+
+def rejection_notes():
+    """Lines for the terminal after a successful run: how many files were rejected and where they are listed,
+    and every participant left with no usable trial (all its files rejected)."""
+    from carefulness.errors import CarefulnessError
+    from carefulness.pipeline.manifest import read_manifest
+
+    notes = []
+    rejected = Path(RESULTS) / "ingest" / "rejected.tsv"
+    n_files = 0
+    for p in PARTICIPANT_IDS:
+        ingest = Path(RESULTS) / "ingest" / f"{p}.tsv"
+        kin = Path(RESULTS) / "kinematics" / f"{p}.tsv"
+        if not ingest.is_file():
+            continue
+        try:
+            files = read_manifest(ingest)
+            usable = [r for r in read_manifest(kin) if r.accepted] if kin.is_file() else None
+        except CarefulnessError:
+            continue
+        n_files += len(files)
+        if usable is not None and files and not usable:
+            notes.append(f"warning: participant {p} has no usable trial: all {len(files)} of its files were "
+                         f"rejected (each with its reason in {rejected}); it is in no model, prediction or report")
+    if rejected.is_file():
+        try:
+            n_rejected = len(read_manifest(rejected))
+        except CarefulnessError:
+            n_rejected = 0
+        if n_rejected:
+            of = f" of {n_files}" if n_files else ""
+            notes.insert(0, f"note: {n_rejected}{of} log files were rejected; {rejected} lists each with its reason")
+    return notes
+
 
 wildcard_constraints:
     participant="|".join(map(lambda p: p.replace(".", r"\."), PARTICIPANT_IDS)) or "NONE",
@@ -80,12 +154,11 @@ def participant_files(wildcards):
 
 
 def task_of(participant):
-    return PARTICIPANTS.loc[participant, "task"]
+    return PARTICIPANTS[participant]["task"]
 
 
 def synthetic_flag(participant):
-    value = PARTICIPANTS.loc[participant, "synthetic"] if "synthetic" in PARTICIPANTS else "no"
-    return "--synthetic" if value == "yes" else "--no-synthetic"
+    return "--synthetic" if PARTICIPANTS[participant]["synthetic"] else "--no-synthetic"
 
 
 def repeat_option(flag, files):

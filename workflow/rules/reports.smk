@@ -95,13 +95,15 @@ rule rulegraph:
         snakefile=workflow.main_snakefile,
         logs=LOGS,
         results=results_of,
+        # the run's other overrides, so the rule graph's snakemake reads the same config
+        config=child_config_args(),
     conda:
         ENV
     log:
         f"{RESULTS}/logs/rulegraph.log",
     shell:
         "snakemake --snakefile {params.snakefile:q} --rulegraph --forceall --nolock --quiet all "
-        "--config logs={params.logs:q} results={params.results:q} > {output.dot:q}.tmp 2> {log:q} "
+        "--config logs={params.logs:q} results={params.results:q} {params.config} > {output.dot:q}.tmp 2> {log:q} "
         "&& mv {output.dot:q}.tmp {output.dot:q}"
 
 
