@@ -16,6 +16,13 @@ from carefulness.cli.common import ConfigOpt, SettingsOpt, echo, load_config
 
 __all__ = ["app"]
 
+#: The participant's stage manifests: the trials a stage must find in its input (none, if every file was rejected).
+ManifestOpt = Annotated[
+    Optional[list[Path]],
+    typer.Option("--manifest", help="A stage manifest of the participant (repeat: ingest, kinematics); the input "
+                 "must hold exactly the trials they accepted. Without, an empty input is an error."),
+]
+
 app = typer.Typer(no_args_is_help=True, help="The workflow's stages (what snakemake runs); one command per rule.")
 
 
@@ -138,14 +145,15 @@ def replay(
     train: Annotated[Path, typer.Option(help="The training set's steps (fits the prefix-feature baseline).")],
     out_dir: Annotated[Path, typer.Option(help="The folder to write one replay table per trial to.")],
     predictions: Annotated[Path, typer.Option(help="The participant's predictions to write (Parquet).")],
+    manifest: ManifestOpt = None,
     config: ConfigOpt = None,
     settings: SettingsOpt = None,
 ) -> None:
     """Every trial of a participant through the paper's classifier, the LLR and the baseline."""
     from carefulness.pipeline.replay import replay_participant
 
-    n = replay_participant(steps, models, train, load_config(config, settings), out_dir, predictions)
-    echo(f"{steps}: {n} trials replayed")
+    n = replay_participant(steps, models, train, load_config(config, settings), out_dir, predictions, manifest)
+    echo(f"{steps}: {n} trials replayed" + (" (every file of the participant was rejected)" if not n else ""))
 
 
 @app.command("robot")
@@ -154,14 +162,16 @@ def robot(
     predictions: Annotated[Path, typer.Option(help="The participant's predictions (Parquet).")],
     rrd_dir: Annotated[Path, typer.Option(help="The folder to write one Rerun recording per trial to.")],
     outcomes: Annotated[Path, typer.Option(help="The participant's robot outcomes to write (Parquet).")],
+    manifest: ManifestOpt = None,
     config: ConfigOpt = None,
     settings: SettingsOpt = None,
 ) -> None:
     """After each trial, the simulated iiwa picks and places the cup in the mode the classifier decided."""
     from carefulness.pipeline.robot import robot_participant
 
-    n = robot_participant(replay_dir, predictions, load_config(config, settings), rrd_dir, outcomes)
-    echo(f"{rrd_dir}: {n} trials handled by the robot")
+    n = robot_participant(replay_dir, predictions, load_config(config, settings), rrd_dir, outcomes, manifest)
+    echo(f"{rrd_dir}: {n} trials handled by the robot"
+         + (" (every file of the participant was rejected)" if not n else ""))
 
 
 @app.command("fig2")

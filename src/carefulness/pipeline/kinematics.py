@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 import polars as pl
 
-from carefulness.errors import KinematicsError
+from carefulness.errors import KinematicsError, StageError
 from carefulness.features import cut_statistics, trial_features
 from carefulness.io import mcap
 from carefulness.io.tables import concat_parquet, polars_schema, write_parquet
@@ -136,13 +136,20 @@ def kinematics_participant(
 
     Writes the per-step table and the per-trial summary as Parquet and a
     manifest row per trial (a trial the kinematics cannot use is rejected with
-    the reason, never dropped).
+    the reason, never dropped). A participant whose every file was rejected
+    gets empty tables (its manifests say why).
+
+    Raises:
+        StageError: the ingest manifest lists no file.
     """
     strict = bool(cfg.get("strict", False))
     rows: list[ManifestRow] = []
     done = []
     params_by_task: dict[str, KinematicsParams] = {}
-    for r in read_manifest(manifest):
+    listed = read_manifest(manifest)
+    if not listed:
+        raise StageError("the manifest lists no file: nothing to segment", path=manifest)
+    for r in listed:
         if not r.accepted:
             continue
         trial = mcap.read_trial(Path(manifest).parent / r.output)

@@ -13,11 +13,13 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
-from carefulness.errors import StrictModeError, TableError
+from carefulness.errors import StageError, StrictModeError, TableError
 from carefulness.io.tables import write_text
 from carefulness.schema import MANIFEST_COLUMNS
 
-__all__ = ["ManifestRow", "read_manifest", "reject", "write_manifest"]
+__all__ = ["ManifestRow", "check_trials", "read_manifest", "reject", "usable_trials", "write_manifest"]
+
+TrialKey = tuple[str, str, str, str]
 
 
 @dataclass
@@ -85,3 +87,55 @@ def read_manifest(path: str | Path) -> list[ManifestRow]:
                 raise TableError(f"{len(fields)} fields, expected {len(MANIFEST_COLUMNS)}", path=path, line=line)
             rows.append(ManifestRow(*fields))
         return rows
+
+
+def usable_trials(manifests: Iterable[str | Path]) -> tuple[int, set[TrialKey]]:
+    """(number of files, trials accepted by every stage) from one participant's stage manifests.
+
+    A file is usable when no manifest rejected it: with the ingest and the
+    kinematics manifest, that is every trial the kinematics stage accepted.
+    """
+    rows = [r for m in manifests for r in read_manifest(m)]
+    files = {r.source for r in rows}
+    rejected = {r.source for r in rows if not r.accepted}
+    usable = {(r.participant, r.object, r.condition, r.trial) for r in rows if r.source not in rejected}
+    return len(files), usable
+
+
+def _keys(keys: Iterable[TrialKey], n: int = 3) -> str:
+    shown = ["/".join(k) for k in sorted(keys)]
+    return ", ".join(shown[:n]) + (f" and {len(shown) - n} more" if len(shown) > n else "")
+
+
+def check_trials(found: set[TrialKey], table: str | Path, manifests: list[Path] | None, action: str) -> None:
+    """No empty success and nothing dropped: a stage's input trials are the trials its manifests accepted.
+
+    Args:
+        found: the trials in the stage's input ``table``.
+        manifests: the participant's stage manifests (``--manifest``), or
+            None (a stage run by hand on a table alone).
+        action: what the stage does to the trials, for the message ("replay").
+
+    Raises:
+        StageError: ``found`` is empty and no manifest shows every file of
+            the participant rejected; or it differs from the accepted trials.
+    """
+    if manifests is None:
+        if not found:
+            raise StageError(
+                f"no trials in the table: nothing to {action} (an empty input is accepted only with the "
+                "participant's manifests, --manifest, showing that every one of its files was rejected)",
+                path=table)
+        return
+    n_files, usable = usable_trials(manifests)
+    if n_files == 0:
+        raise StageError(f"the manifest lists no file: nothing to {action}", path=manifests[0])
+    if found != usable:
+        missing, extra = usable - found, found - usable
+        parts = []
+        if missing:
+            parts.append(f"lacks {len(missing)} accepted trial(s) ({_keys(missing)})")
+        if extra:
+            parts.append(f"holds {len(extra)} trial(s) no manifest accepted ({_keys(extra)})")
+        raise StageError(f"{' and '.join(parts)}, by {', '.join(str(m) for m in manifests)}; rerun the stage "
+                         "that wrote it", path=table)

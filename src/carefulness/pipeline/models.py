@@ -45,12 +45,21 @@ def train_set(steps: list[Path], cfg: dict[str, Any], out: Path) -> int:
     Reading only the training participants' files keeps the models (and every
     job that uses them) untouched when a test participant is added.
     Returns the number of training trials.
+
+    Raises:
+        StageError: the training split holds no accepted trial.
     """
     df = concat_parquet(steps, required=names(TRIALS))
     if df.height:
         df = df.with_columns(split_expr(cfg)).filter(
             (pl.col("split") == TRAIN) & pl.col("label").is_in(list(LABELS))
         ).drop("split")
+    if not df.height:
+        train = get(cfg, "split.train")
+        raise StageError(
+            f"no accepted training trial: participants {', '.join(train['participants'])} with objects "
+            f"{', '.join(train['objects'])} have none (every file rejected? results/ingest/rejected.tsv lists "
+            "each with its reason)")
     write_parquet(df, out)
     return df.select(*TRIAL_KEY).unique().height if df.height else 0
 

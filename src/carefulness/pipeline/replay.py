@@ -17,6 +17,7 @@ from carefulness.belief import PaperClassifier, PrefixFeatureBaseline, Sequentia
 from carefulness.config import get
 from carefulness.io.modelfile import load_model
 from carefulness.io.tables import polars_schema, read_parquet, require_columns, write_parquet
+from carefulness.pipeline.manifest import check_trials
 from carefulness.schema import PREDICTIONS, TRIAL_KEY, TRIALS, names
 from carefulness.split import split_of
 from carefulness.trial import CONDITION_LABELS, LABELS
@@ -71,6 +72,7 @@ def replay_participant(
     cfg: dict[str, Any],
     replay_dir: Path,
     predictions: Path,
+    manifests: list[Path] | None = None,
 ) -> int:
     """Every trial of one participant through the three classifiers.
 
@@ -78,8 +80,17 @@ def replay_participant(
     step: x, xdot, position, both f_i(x), beliefs, error, LLR and the
     probabilities) and ``predictions`` (one row per trial and classifier).
     Returns the number of trials.
+
+    Raises:
+        StageError: the steps table holds no trial and the participant's
+            ``manifests`` (ingest, kinematics) do not show every file rejected,
+            or it holds other trials than they accepted (:func:`check_trials`).
     """
     df = read_parquet(steps)
+    if df.height:
+        require_columns(df, steps, names(TRIALS))
+    found = set(df.select(*TRIAL_KEY).unique().iter_rows()) if df.height else set()
+    check_trials(found, steps, manifests, "replay")
     replay_dir = Path(replay_dir)
     replay_dir.mkdir(parents=True, exist_ok=True)
     rows: list[dict[str, Any]] = []

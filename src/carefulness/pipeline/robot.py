@@ -25,7 +25,8 @@ from carefulness.robot.modes import modes_from_config
 from carefulness.robot.pick_place import FILL_LEVELS, simulate_pick_place
 from carefulness.robot.scene import SHELF_TOP_Z, TABLE_TOP_Z
 from carefulness.robot.trajectory import TaskParams
-from carefulness.schema import PREDICTIONS, ROBOT_OUTCOME_FIELDS, names
+from carefulness.pipeline.manifest import check_trials
+from carefulness.schema import PREDICTIONS, ROBOT_OUTCOME_FIELDS, TRIAL_KEY, names
 
 __all__ = ["cup_position", "robot_participant", "trial_decisions"]
 
@@ -60,18 +61,35 @@ def trial_decisions(pred: pl.DataFrame, obj: str, condition: str, trial: str) ->
 
 
 def robot_participant(
-    replay_dir: Path, predictions: Path, cfg: dict[str, Any], rrd_dir: Path, outcomes: Path
+    replay_dir: Path, predictions: Path, cfg: dict[str, Any], rrd_dir: Path, outcomes: Path,
+    manifests: list[Path] | None = None,
 ) -> int:
     """Every trial of one participant: the robot handles the cup as the classifier decided.
 
     Writes one Rerun recording per trial under ``rrd_dir`` and one outcome
-    row per trial to ``outcomes``. Returns the number of trials.
+    row per trial to ``outcomes``: exactly the trials of ``predictions``.
+    Returns the number of trials.
+
+    Raises:
+        StageError: no replay folder; the predictions hold no trial and the
+            participant's ``manifests`` do not show every file rejected, or
+            other trials than they accepted; the replay folder's trials are not
+            the predictions'; the outcomes would not have a row per trial.
     """
     replay_dir, rrd_dir = Path(replay_dir), Path(rrd_dir)
     if not replay_dir.is_dir():
         raise StageError("no such replay folder (the replay stage writes results/replay/<participant>)",
                          path=replay_dir)
     pred = read_parquet(predictions, names(PREDICTIONS))
+    predicted = set(pred.select(*TRIAL_KEY).unique().iter_rows()) if pred.height else set()
+    check_trials(predicted, predictions, manifests, "handle by the robot")
+    replayed = {(replay_dir.name, f.parent.parent.name, f.parent.name, f.stem)
+                for f in replay_dir.glob("*/*/*.parquet")}
+    if replayed != predicted:
+        raise StageError(
+            f"holds replay tables of {len(replayed)} trials, {predictions} predicts {len(predicted)} "
+            f"(missing: {len(predicted - replayed)}, not predicted: {len(replayed - predicted)}); "
+            "rerun the replay stage", path=replay_dir)
     chooser = str(get(cfg, "robot.classifier"))
     modes: Mapping[str, Any] = modes_from_config(get(cfg, "robot"))
     task_params = TaskParams.from_config(get(cfg, "robot"))
@@ -118,6 +136,9 @@ def robot_participant(
                     **{k: summary[k] for k in ROBOT_OUTCOME_FIELDS},
                 }
             )
+    handled = {(r["participant"], r["object"], r["condition"], r["trial"]) for r in rows}
+    if handled != predicted or len(rows) != len(predicted):  # an outcome table has the rows of its predictions
+        raise StageError(f"{len(rows)} outcomes for the {len(predicted)} trials of {predictions}", path=outcomes)
     frame = pl.DataFrame(rows) if rows else pl.DataFrame()
     write_parquet(frame, outcomes)
     return len(rows)
