@@ -1,78 +1,42 @@
 """End to end: the Snakemake workflow on a small copy of the demo cohort (p01, p03, p07).
 
-Two from-scratch runs into two results folders (run concurrently, to use both
-cores) back every test here: the outputs, determinism across the runs, the
-no-op rerun, and the incremental dry-run after adding a participant. Strict
-mode and layout errors are checked with one ingest job and a dry-run.
-
-The runs target the ingest, kinematics, models, Fig. 2 / Fig. 4 and the
-classifier reports only; the robot simulation, the Rerun recordings, the sweep,
-model selection, Table I and summary.md are left out to keep this file fast.
+Two from-scratch runs into two results folders (``_workflow.workflow_runs``,
+shared with test_faults) back every test here: the outputs, determinism
+across the runs, the no-op rerun, and the incremental dry-run after adding a
+participant. Strict mode and layout errors are checked with one ingest job
+and a dry-run.
 """
 
 from __future__ import annotations
 
 import csv
 import json
-import os
 import re
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import polars as pl
 import pytest
 
-REPO = Path(__file__).resolve().parents[1]
-BIN = Path(sys.executable).parent
-SNAKEMAKE = BIN / "snakemake"
-COHORT = ("p01", "p03", "p07")
-SPLIT = "split={train: {participants: [p01], objects: [red-cup]}}"
-KEYS = ["participant", "object", "condition", "trial"]
+from _workflow import (  # noqa: F401 - workflow_runs is a fixture
+    COHORT,
+    KEYS,
+    REPO,
+    add_participant,
+    differing,
+    dry_run_jobs,
+    participants_tsv,
+    result_files,
+    snakemake,
+    workflow_runs,
+)
+
+pytestmark = pytest.mark.xdist_group("workflow")
 
 
-def targets(results: Path) -> list[str]:
-    r = results
-    return [str(p) for p in (
-        r / "trials.parquet", r / "trial_summary.parquet", r / "ingest" / "rejected.tsv",
-        r / "models" / "not_careful.json", r / "models" / "careful.json",
-        r / "report" / "figures" / "fig2_duration_speed.png", r / "report" / "figures" / "fig4_models.png",
-        r / "report" / "predictions.csv",
-    )]
-
-
-def snakemake_cmd(logs: Path, results: Path, *extra: str, config: tuple[str, ...] = (), target=None) -> list[str]:
-    return [
-        str(SNAKEMAKE), "-c2", "--nolock", "--directory", str(REPO),
-        "--config", f"logs={logs}", f"results={results}", SPLIT, *config,
-        *extra, "--", *(targets(results) if target is None else target),
-    ]
-
-
-def env() -> dict[str, str]:
-    e = dict(os.environ)
-    e["PATH"] = f"{BIN}{os.pathsep}{e.get('PATH', '')}"  # the rules call the venv's `carefulness`
-    return e
-
-
-def snakemake(logs: Path, results: Path, *extra: str, **kw) -> subprocess.CompletedProcess:
-    return subprocess.run(snakemake_cmd(logs, results, *extra, **kw), cwd=REPO, env=env(),
-                          capture_output=True, text=True, timeout=600)
-
-
-def participants_tsv(logs: Path, participants) -> None:
-    lines = (REPO / "logs" / "participants.tsv").read_text(encoding="utf-8").splitlines()
-    rows = [lines[0]] + [ln for ln in lines[1:] if ln.split("\t")[0] in participants]
-    (logs / "participants.tsv").write_text("\n".join(rows) + "\n", encoding="utf-8")
-
-
-def add_participant(logs: Path, p: str) -> None:
-    shutil.copytree(REPO / "logs" / p, logs / p)
-    row = [ln for ln in (REPO / "logs" / "participants.tsv").read_text(encoding="utf-8").splitlines()
-           if ln.split("\t")[0] == p]
-    with (logs / "participants.tsv").open("a", encoding="utf-8") as fh:
-        fh.write(row[0] + "\n")
+@pytest.fixture(scope="module")
+def wf(workflow_runs):
+    return workflow_runs
 
 
 def truth() -> list[dict[str, str]]:
@@ -83,46 +47,6 @@ def truth() -> list[dict[str, str]]:
 
 def key_of(rel: str) -> tuple[str, ...]:
     return Path(rel).with_suffix("").parts
-
-
-def dry_run_jobs(out: str) -> list[tuple[str, str | None]]:
-    """(rule, participant wildcard or None) for every job a dry-run lists."""
-    jobs: list[tuple[str, str | None]] = []
-    rule, wc = None, None
-    for line in out.splitlines():
-        m = re.match(r"^(?:local)?rule (\S+):$", line.strip())
-        if m:
-            if rule is not None:
-                jobs.append((rule, wc))
-            rule, wc = m.group(1), None
-            continue
-        m = re.match(r"^wildcards: .*\bparticipant=([^,\s]+)", line.strip())
-        if m and rule is not None:
-            wc = m.group(1)
-    if rule is not None:
-        jobs.append((rule, wc))
-    return jobs
-
-
-@pytest.fixture(scope="module")
-def wf(tmp_path_factory):
-    base = tmp_path_factory.mktemp("workflow")
-    logs = base / "logs"
-    logs.mkdir()
-    for p in COHORT:
-        shutil.copytree(REPO / "logs" / p, logs / p)
-    participants_tsv(logs, COHORT)
-    runs = {}
-    procs = {}
-    for name in ("a", "b"):
-        res = base / f"results_{name}"
-        procs[name] = subprocess.Popen(snakemake_cmd(logs, res), cwd=REPO, env=env(), stdout=subprocess.PIPE,
-                                       stderr=subprocess.STDOUT, text=True)
-        runs[name] = res
-    outs = {name: p.communicate(timeout=900)[0] for name, p in procs.items()}
-    for name, p in procs.items():
-        assert p.returncode == 0, f"snakemake run {name} failed:\n{outs[name][-4000:]}"
-    return {"base": base, "logs": logs, "a": runs["a"], "b": runs["b"], "out": outs}
 
 
 def test_rejected_lists_the_bad_files_with_reasons(wf) -> None:
@@ -197,27 +121,27 @@ def test_second_run_is_a_no_op(wf) -> None:
 
 def test_rerun_from_scratch_is_byte_identical(wf) -> None:
     a, b = wf["a"], wf["b"]
-    files = sorted(p.relative_to(a) for p in a.rglob("*") if p.is_file())
-    assert sorted(p.relative_to(b) for p in b.rglob("*") if p.is_file()) == files
-    # Logs and benchmarks differ (timings); the per-participant ingest manifests name their output path.
-    skip = {Path("ingest") / f"{p}.tsv" for p in COHORT}
-    compared = [f for f in files if f.parts[0] not in ("logs", "benchmarks") and f not in skip]
+    # Logs and benchmarks differ (timings); everything else, byte for byte.
+    compared = result_files(a)
     assert any(f.suffix == ".png" for f in compared) and any(f.suffix == ".json" for f in compared)
     assert any(f.suffix == ".mcap" for f in compared) and any(f.suffix == ".md" for f in compared)
-    differ = [str(f) for f in compared if (a / f).read_bytes() != (b / f).read_bytes()]
-    assert differ == []
+    assert differing(a, b) == ([], [])
 
 
 def test_strict_mode_fails_on_the_bad_file(wf) -> None:
     results = wf["base"] / "results_strict"
-    # Snakemake reads --config values with YAML's BaseLoader plus int/float/True/False: `strict=true`
-    # would be the string 'true' (and fail the schema); `strict=True` is the boolean.
-    res = snakemake(wf["logs"], results, config=("strict=True",), target=[str(results / "ingest" / "p01.tsv")])
+    # Snakemake reads --config values with YAML's BaseLoader; the start checks type them as the
+    # schema asks, so `strict=true` (text) is the boolean, as `strict=True` is.
+    res = snakemake(wf["logs"], results, config=("strict=true",), target=[str(results / "ingest" / "p01.tsv")])
     assert res.returncode != 0
     log = (results / "logs" / "ingest" / "p01.log").read_text(encoding="utf-8")
     assert "Traceback" not in log
     errors = [ln for ln in log.splitlines() if ln.startswith("error: ")]
     assert len(errors) == 1 and "p01/plastic-cup/full/5.csv" in errors[0], log
+    assert errors[0].endswith("(strict: true makes every rejected file fatal)")
+    # The job's error reaches the terminal (the default profile's show-failed-logs), not only the log.
+    terminal = [ln for ln in res.stderr.splitlines() if ln.startswith("error: ")]
+    assert terminal == errors, res.stderr[-3000:]
     assert not (results / "ingest" / "p01.tsv").exists()
 
 
@@ -230,9 +154,13 @@ def test_folder_without_row_stops_at_start(wf) -> None:
     results = wf["base"] / "results_bad"
     res = snakemake(logs, results, "-n")
     assert res.returncode != 0
-    out = res.stdout + res.stderr
-    assert "p99" in out and "no row" in out
-    assert "p01" in out and "no folder" in out
+    tsv = logs / "participants.tsv"
+    errors = [ln for ln in res.stderr.splitlines() if ln.startswith("error: ")]
+    assert errors == [
+        f"error: {tsv}: folder p99/ has no row in participants.tsv (add: p99<TAB>handover|pick-place<TAB>no<TAB>notes)",
+        f"error: {tsv}:2: participant 'p01' has no folder {logs / 'p01'}",
+    ], res.stderr
+    assert "Traceback" not in res.stderr + res.stdout
     assert not results.exists()  # nothing ran
 
 
