@@ -153,9 +153,9 @@ def test_3_replay_and_robot_on_empty_inputs_fail(capsys, tmp_path: Path, workflo
     (tmp_path / "empty_replay").mkdir()
     line = one_error(capsys, "stage", "robot", tmp_path / "empty_replay", "--predictions", predictions,
                      "--rrd-dir", tmp_path / "rrd", "--outcomes", tmp_path / "o.parquet", "--config", CONFIG)
-    assert line == (f"error: {predictions}: no trials in the table: nothing to handle by the robot (an empty input "
-                    "is accepted only with the participant's manifests, --manifest, showing that every one of its "
-                    "files was rejected)")
+    assert line == (f"error: {predictions}: no trials in the table: nothing to handle by the robot (empty "
+                    "predictions are accepted only when the replay stage found every file of the participant "
+                    f"rejected, and wrote {tmp_path / 'empty_replay' / 'NO_TRIALS.txt'})")
     assert not (tmp_path / "p.parquet").exists() and not (tmp_path / "o.parquet").exists()
 
 
@@ -183,6 +183,32 @@ def test_3_a_training_set_without_a_trial_fails(capsys, tmp_path: Path,
                      "--settings", json.dumps({"split": {"train": {"participants": ["p07"], "objects": ["blue-mug"]}}}))
     assert line == ("error: no accepted training trial: participants p07 with objects blue-mug have none (every "
                     "file rejected? results/ingest/rejected.tsv lists each with its reason)")
+
+
+def test_3_the_trials_a_stage_must_find_are_those_no_stage_rejected(tmp_path: Path) -> None:
+    from carefulness.errors import StageError
+    from carefulness.pipeline.manifest import ManifestRow, check_trials, usable_trials, write_manifest
+
+    ingest, kin = tmp_path / "ingest.tsv", tmp_path / "kinematics.tsv"
+    write_manifest(ingest, [ManifestRow("p", "o", "full", "1", "p/o/full/1.csv", "ingest", "accepted"),
+                            ManifestRow("p", "o", "full", "2", "p/o/full/2.csv", "ingest", "rejected", "truncated"),
+                            ManifestRow("p", "o", "empty", "1", "p/o/empty/1.csv", "ingest", "accepted")])
+    write_manifest(kin, [ManifestRow("p", "o", "full", "1", "p/o/full/1.csv", "kinematics", "accepted"),
+                         ManifestRow("p", "o", "empty", "1", "p/o/empty/1.csv", "kinematics", "rejected", "still")])
+    assert usable_trials([ingest, kin]) == (3, {("p", "o", "full", "1")})
+    check_trials({("p", "o", "full", "1")}, "t.parquet", [ingest, kin], "replay")
+    with pytest.raises(StageError) as info:
+        check_trials({("p", "o", "full", "1"), ("p", "o", "empty", "1")}, "t.parquet", [ingest, kin], "replay")
+    assert str(info.value) == (f"t.parquet: holds 1 trial(s) no manifest accepted (p/o/empty/1), by {ingest}, {kin}; "
+                               "rerun the stage that wrote it")
+    # every file rejected: an empty input is right, and only then
+    write_manifest(kin, [ManifestRow("p", "o", "full", "1", "p/o/full/1.csv", "kinematics", "rejected", "still"),
+                         ManifestRow("p", "o", "empty", "1", "p/o/empty/1.csv", "kinematics", "rejected", "still")])
+    check_trials(set(), "t.parquet", [ingest, kin], "replay")
+    write_manifest(ingest, [])
+    write_manifest(kin, [])
+    with pytest.raises(StageError, match=rf"^{ingest}: the manifest lists no file: nothing to replay$"):
+        check_trials(set(), "t.parquet", [ingest, kin], "replay")
 
 
 @pytest.fixture(scope="module")
@@ -222,6 +248,9 @@ def test_3_a_participant_whose_every_file_is_rejected_is_reported_and_the_rest_r
     assert set(pred["participant"]) == {"p01"} and pred.height > 0
     assert pl.read_parquet(results / "robot" / "p98.parquet").height == 0
     assert "every file of the participant was rejected" in (results / "logs" / "replay" / "p98.log").read_text()
+    assert (results / "replay" / "p98" / "NO_TRIALS.txt").read_text() == (
+        f"no trials: all 3 files of the participant were rejected; their reasons are in {results / 'ingest' / 'p98.tsv'}, "
+        f"{results / 'kinematics' / 'p98.tsv'} (and results/ingest/rejected.tsv)\n")
 
 
 # --------------------------------------------------------------------------- 4. a full disk

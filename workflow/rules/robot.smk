@@ -6,9 +6,6 @@ rule robot:
     input:
         replay=f"{RESULTS}/replay/{{participant}}",
         predictions=f"{RESULTS}/predictions/{{participant}}.parquet",
-        # the trials the stage must find (none, if every file of the participant was rejected)
-        ingest_manifest=f"{RESULTS}/ingest/{{participant}}.tsv",
-        kinematics_manifest=f"{RESULTS}/kinematics/{{participant}}.tsv",
     output:
         rrd=directory(f"{RESULTS}/rrd/{{participant}}"),
         outcomes=f"{RESULTS}/robot/{{participant}}.parquet",
@@ -23,6 +20,4 @@ rule robot:
         f"{RESULTS}/benchmarks/robot/{{participant}}.tsv"
     shell:
         "carefulness stage robot {input.replay:q} --predictions {input.predictions:q} "
-        "--rrd-dir {output.rrd:q} --outcomes {output.outcomes:q} "
-        "--manifest {input.ingest_manifest:q} --manifest {input.kinematics_manifest:q} "
-        "--settings {params.settings} > {log:q} 2>&1"
+        "--rrd-dir {output.rrd:q} --outcomes {output.outcomes:q} --settings {params.settings} > {log:q} 2>&1"

@@ -162,14 +162,13 @@ def robot(
     predictions: Annotated[Path, typer.Option(help="The participant's predictions (Parquet).")],
     rrd_dir: Annotated[Path, typer.Option(help="The folder to write one Rerun recording per trial to.")],
     outcomes: Annotated[Path, typer.Option(help="The participant's robot outcomes to write (Parquet).")],
-    manifest: ManifestOpt = None,
     config: ConfigOpt = None,
     settings: SettingsOpt = None,
 ) -> None:
     """After each trial, the simulated iiwa picks and places the cup in the mode the classifier decided."""
     from carefulness.pipeline.robot import robot_participant
 
-    n = robot_participant(replay_dir, predictions, load_config(config, settings), rrd_dir, outcomes, manifest)
+    n = robot_participant(replay_dir, predictions, load_config(config, settings), rrd_dir, outcomes)
     echo(f"{rrd_dir}: {n} trials handled by the robot"
          + (" (every file of the participant was rejected)" if not n else ""))
 

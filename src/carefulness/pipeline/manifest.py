@@ -17,7 +17,20 @@ from carefulness.errors import StageError, StrictModeError, TableError
 from carefulness.io.tables import write_text
 from carefulness.schema import MANIFEST_COLUMNS
 
-__all__ = ["ManifestRow", "check_trials", "read_manifest", "reject", "usable_trials", "write_manifest"]
+__all__ = [
+    "NO_TRIALS",
+    "ManifestRow",
+    "check_trials",
+    "read_manifest",
+    "reject",
+    "usable_trials",
+    "write_manifest",
+    "write_no_trials",
+]
+
+#: A per-participant output folder that holds this file is empty on purpose: every file of the participant
+#: was rejected (it says so, and where the reasons are). The next stage may then take the folder's emptiness.
+NO_TRIALS = "NO_TRIALS.txt"
 
 TrialKey = tuple[str, str, str, str]
 
@@ -139,3 +152,12 @@ def check_trials(found: set[TrialKey], table: str | Path, manifests: list[Path] 
             parts.append(f"holds {len(extra)} trial(s) no manifest accepted ({_keys(extra)})")
         raise StageError(f"{' and '.join(parts)}, by {', '.join(str(m) for m in manifests)}; rerun the stage "
                          "that wrote it", path=table)
+
+
+def write_no_trials(folder: str | Path, manifests: list[Path]) -> Path:
+    """Mark ``folder`` as empty on purpose (:data:`NO_TRIALS`), naming the manifests that rejected every file."""
+    n_files, _ = usable_trials(manifests)
+    path = Path(folder) / NO_TRIALS
+    write_text(path, f"no trials: all {n_files} files of the participant were rejected; their reasons are in "
+                     f"{', '.join(str(m) for m in manifests)} (and results/ingest/rejected.tsv)\n")
+    return path

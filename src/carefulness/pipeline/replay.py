@@ -17,7 +17,7 @@ from carefulness.belief import PaperClassifier, PrefixFeatureBaseline, Sequentia
 from carefulness.config import get
 from carefulness.io.modelfile import load_model
 from carefulness.io.tables import polars_schema, read_parquet, require_columns, write_parquet
-from carefulness.pipeline.manifest import check_trials
+from carefulness.pipeline.manifest import check_trials, write_no_trials
 from carefulness.schema import PREDICTIONS, TRIAL_KEY, TRIALS, names
 from carefulness.split import split_of
 from carefulness.trial import CONDITION_LABELS, LABELS
@@ -81,6 +81,9 @@ def replay_participant(
     probabilities) and ``predictions`` (one row per trial and classifier).
     Returns the number of trials.
 
+    When the manifests show every file rejected, the empty replay folder
+    says so (:data:`~carefulness.pipeline.manifest.NO_TRIALS`).
+
     Raises:
         StageError: the steps table holds no trial and the participant's
             ``manifests`` (ingest, kinematics) do not show every file rejected,
@@ -93,6 +96,8 @@ def replay_participant(
     check_trials(found, steps, manifests, "replay")
     replay_dir = Path(replay_dir)
     replay_dir.mkdir(parents=True, exist_ok=True)
+    if not found and manifests is not None:  # every file rejected: the robot stage may take an empty folder
+        write_no_trials(replay_dir, manifests)
     rows: list[dict[str, Any]] = []
     if df.height:
         clf = build_classifiers(models_dir, train, cfg)

@@ -25,7 +25,7 @@ from carefulness.robot.modes import modes_from_config
 from carefulness.robot.pick_place import FILL_LEVELS, simulate_pick_place
 from carefulness.robot.scene import SHELF_TOP_Z, TABLE_TOP_Z
 from carefulness.robot.trajectory import TaskParams
-from carefulness.pipeline.manifest import check_trials
+from carefulness.pipeline.manifest import NO_TRIALS
 from carefulness.schema import PREDICTIONS, ROBOT_OUTCOME_FIELDS, TRIAL_KEY, names
 
 __all__ = ["cup_position", "robot_participant", "trial_decisions"]
@@ -61,8 +61,7 @@ def trial_decisions(pred: pl.DataFrame, obj: str, condition: str, trial: str) ->
 
 
 def robot_participant(
-    replay_dir: Path, predictions: Path, cfg: dict[str, Any], rrd_dir: Path, outcomes: Path,
-    manifests: list[Path] | None = None,
+    replay_dir: Path, predictions: Path, cfg: dict[str, Any], rrd_dir: Path, outcomes: Path
 ) -> int:
     """Every trial of one participant: the robot handles the cup as the classifier decided.
 
@@ -71,10 +70,11 @@ def robot_participant(
     Returns the number of trials.
 
     Raises:
-        StageError: no replay folder; the predictions hold no trial and the
-            participant's ``manifests`` do not show every file rejected, or
-            other trials than they accepted; the replay folder's trials are not
-            the predictions'; the outcomes would not have a row per trial.
+        StageError: no replay folder; the predictions hold no trial while the
+            replay folder does not say that every file of the participant was
+            rejected (:data:`~carefulness.pipeline.manifest.NO_TRIALS`); the
+            replay folder's trials are not the predictions'; the outcomes would
+            not have a row per trial.
     """
     replay_dir, rrd_dir = Path(replay_dir), Path(rrd_dir)
     if not replay_dir.is_dir():
@@ -82,7 +82,11 @@ def robot_participant(
                          path=replay_dir)
     pred = read_parquet(predictions, names(PREDICTIONS))
     predicted = set(pred.select(*TRIAL_KEY).unique().iter_rows()) if pred.height else set()
-    check_trials(predicted, predictions, manifests, "handle by the robot")
+    if not predicted and not (replay_dir / NO_TRIALS).is_file():
+        raise StageError(
+            "no trials in the table: nothing to handle by the robot (empty predictions are accepted only when the "
+            f"replay stage found every file of the participant rejected, and wrote {replay_dir / NO_TRIALS})",
+            path=predictions)
     replayed = {(replay_dir.name, f.parent.parent.name, f.parent.name, f.stem)
                 for f in replay_dir.glob("*/*/*.parquet")}
     if replayed != predicted:
