@@ -16,6 +16,9 @@ rule replay:
     input:
         steps=f"{RESULTS}/kinematics/{{participant}}.parquet",
         stream=f"{RESULTS}/kinematics/{{participant}}.stream.parquet",
+        # the trials the stage must find (none, if every file of the participant was rejected)
+        ingest_manifest=f"{RESULTS}/ingest/{{participant}}.tsv",
+        kinematics_manifest=f"{RESULTS}/kinematics/{{participant}}.tsv",
         folds=fold_inputs,
     output:
         replay=directory(f"{RESULTS}/replay/{{participant}}"),
@@ -34,4 +37,6 @@ rule replay:
     shell:
         "carefulness stage replay {input.steps:q} --stream {input.stream:q} {params.folds} "
         "--out-dir {output.replay:q} --predictions {output.predictions:q} "
-        "--anticipation {output.anticipation:q} --settings {params.settings} > {log:q} 2>&1"
+        "--anticipation {output.anticipation:q} "
+        "--manifest {input.ingest_manifest:q} --manifest {input.kinematics_manifest:q} "
+        "--settings {params.settings} > {log:q} 2>&1"

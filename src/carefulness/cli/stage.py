@@ -16,6 +16,13 @@ from carefulness.cli.common import ConfigOpt, SettingsOpt, echo, load_config
 
 __all__ = ["app"]
 
+#: The participant's stage manifests: the trials a stage must find in its input (none, if every file was rejected).
+ManifestOpt = Annotated[
+    Optional[list[Path]],
+    typer.Option("--manifest", help="A stage manifest of the participant (repeat: ingest, kinematics); the input "
+                 "must hold exactly the trials they accepted. Without, an empty input is an error."),
+]
+
 app = typer.Typer(no_args_is_help=True, help="The workflow's stages (what snakemake runs); one command per rule.")
 
 
@@ -125,14 +132,16 @@ def replay(
     out_dir: Annotated[Path, typer.Option(help="The folder to write one replay table per trial to.")],
     predictions: Annotated[Path, typer.Option(help="The participant's predictions to write (Parquet).")],
     anticipation: Annotated[Path, typer.Option(help="The participant's predictions over observed time to write (Parquet).")],
+    manifest: ManifestOpt = None,
     config: ConfigOpt = None,
     settings: SettingsOpt = None,
 ) -> None:
     """Every trial of a participant through every classifier, fold and mode (causal, offline)."""
     from carefulness.pipeline.replay import replay_participant
 
-    n = replay_participant(steps, stream, fold, load_config(config, settings), out_dir, predictions, anticipation)
-    echo(f"{steps}: {n} trials replayed")
+    n = replay_participant(steps, stream, fold, load_config(config, settings), out_dir, predictions, anticipation,
+                           manifest)
+    echo(f"{steps}: {n} trials replayed" + (" (every file of the participant was rejected)" if not n else ""))
 
 
 @app.command("robot")
@@ -148,7 +157,8 @@ def robot(
     from carefulness.pipeline.robot import robot_participant
 
     n = robot_participant(replay_dir, predictions, load_config(config, settings), rrd_dir, outcomes)
-    echo(f"{rrd_dir}: {n} trials handled by the robot")
+    echo(f"{rrd_dir}: {n} trials handled by the robot"
+         + (" (every file of the participant was rejected)" if not n else ""))
 
 
 @app.command("fig2")

@@ -32,6 +32,7 @@ from carefulness.config import get
 from carefulness.errors import StageError
 from carefulness.io.modelfile import load_model
 from carefulness.io.tables import polars_schema, read_parquet, require_columns, write_parquet
+from carefulness.pipeline.manifest import check_trials, write_no_trials
 from carefulness.pipeline.classify import (
     CLASSIFIERS,
     MODES,
@@ -167,22 +168,39 @@ def replay_participant(
     replay_dir: Path,
     predictions: Path,
     anticipation: Path,
+    manifests: list[Path] | None = None,
 ) -> int:
     """Every trial of one participant through every fold in ``folds``, both modes, every classifier.
 
     ``folds``: the fold folders that predict this participant (the paper's
-    first). Returns the number of trials.
+    first). Returns the number of trials. When the participant's manifests
+    show every file rejected, the empty replay folder says so
+    (:data:`~carefulness.pipeline.manifest.NO_TRIALS`).
+
+    Raises:
+        StageError: the tables hold no trial and the participant's
+            ``manifests`` (ingest, kinematics) do not show every file rejected,
+            or they hold other trials than the manifests accepted
+            (:func:`~carefulness.pipeline.manifest.check_trials`).
     """
     offline = read_parquet(steps)
     causal = read_parquet(stream)
     if offline.height:
         require_columns(offline, steps, names(TRIALS))
         require_columns(causal, stream, names(STREAM))
+    found = set(offline.select(*TRIAL_KEY).unique().iter_rows()) if offline.height else set()
+    check_trials(found, steps, manifests, "replay")
+    streamed = set(causal.select(*TRIAL_KEY).unique().iter_rows()) if causal.height else set()
+    if streamed != found:
+        raise StageError(f"holds the streams of {len(streamed)} trials, {steps} the steps of {len(found)}; "
+                         "rerun the kinematics stage", path=stream)
     if not folds:
         raise StageError("no fold to replay with (the paper's fold at least)")
     fold_files = [load_fold(f) for f in folds]
     replay_dir = Path(replay_dir)
     replay_dir.mkdir(parents=True, exist_ok=True)
+    if not found and manifests is not None:  # every file rejected: the robot stage may take an empty folder
+        write_no_trials(replay_dir, manifests)
     dt = float(get(cfg, "classifier.dt"))
     ct = float(get(cfg, "classifier.llr_correlation_time_s"))
     pred_rows: list[dict[str, Any]] = []
