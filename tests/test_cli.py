@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from carefulness.cli import main
@@ -35,7 +36,13 @@ def one_error(capsys: pytest.CaptureFixture[str], *args: object) -> tuple[int, s
 
 @pytest.fixture()
 def files(tmp_path: Path) -> dict[str, Path]:
-    """A missing path, a text file, an empty folder, and a folder that holds a text file as a 'model'."""
+    """A missing path, a text file, an empty folder, a folder that holds a text file as a 'model', an empty
+    table, and fold folders: one whose models are text, one with models and no selection.json."""
+    import polars as pl
+
+    from carefulness.ds import SEDS
+    from carefulness.io.modelfile import save_model
+
     text = tmp_path / "notes.txt"
     text.write_text("participant,trial\np01,1\n")
     empty = tmp_path / "empty"
@@ -44,73 +51,167 @@ def files(tmp_path: Path) -> dict[str, Path]:
     models.mkdir()
     for label in ("careful", "not_careful"):
         (models / f"{label}.json").write_text("{not a model")
+    table = tmp_path / "empty.parquet"
+    pl.DataFrame().write_parquet(table)
+    bad_fold = tmp_path / "folds" / "paper"
+    bad_fold.mkdir(parents=True)
+    (bad_fold / "models").symlink_to(models, target_is_directory=True)
+    no_selection = tmp_path / "folds2" / "paper"
+    x = np.linspace(0.4, 0.0, 40)[:, None]
+    for label in ("careful", "not_careful"):
+        save_model(SEDS(n_components=1, random_state=0).fit(x, -x), no_selection / "models" / f"{label}.json",
+                   provenance={"label": label})
     return {"missing": tmp_path / "missing.parquet", "text": text, "empty": empty, "models": models,
-            "out": tmp_path / "out"}
+            "out": tmp_path / "out", "table": table, "bad_fold": bad_fold, "no_selection": no_selection}
 
 
 def test_usage_errors_are_one_line_with_status_2(capsys: pytest.CaptureFixture[str]) -> None:
     code, line = one_error(capsys, "bogus")
     assert code == 2 and line == "error: carefulness: No such command 'bogus'."
     code, line = one_error(capsys, "stage", "fit")
-    assert code == 2 and line == "error: carefulness stage fit: Missing argument 'trials'."
-    code, line = one_error(capsys, "stage", "fit", "x.parquet", "--out-dir", "m", "--bogus")
+    assert code == 2 and line == "error: carefulness stage fit: Missing argument 'fold'."
+    code, line = one_error(capsys, "stage", "fit", "paper", "--out-dir", "m", "--bogus")
     assert code == 2 and line == "error: carefulness stage fit: No such option: --bogus"
+    # the commands the folds replaced are gone, and say so in one line
+    for gone in ("train-set", "model-selection", "sweep"):
+        code, line = one_error(capsys, "stage", gone)
+        assert code == 2 and line == f"error: carefulness stage: No such command '{gone}'."
     code, line = one_error(capsys, "bench", "lasa", "--json", "x.json", "--k", "seven")
     assert code == 2 and "'seven' is not a number of components, 'bic' or 'cv'" in line
 
 
 def test_help_is_not_an_error(capsys: pytest.CaptureFixture[str]) -> None:
-    for args in ((), ("--help",), ("stage",), ("stage", "--help"), ("bench", "--help")):
+    for args in ((), ("--help",), ("stage",), ("stage", "--help"), ("bench", "--help"), ("robot", "--help"),
+                 ("stage", "fold-data", "--help"), ("stage", "fit", "--help"), ("stage", "replay", "--help")):
         code, out, err = run(capsys, *args)
         assert code == 0 and "Usage" in out and err == "", args
 
 
+#: Every command a user or a rule runs (``carefulness --help`` and ``carefulness stage --help``), each of which
+#: reads a file: the case list below must cover each with a missing input and a file of the wrong kind.
+COMMANDS = (
+    "ingest", "inspect", "export", "synth", "robot demo",
+    "stage ingest", "stage kinematics", "stage collect", "stage fold-data", "stage fit", "stage replay",
+    "stage robot", "stage fig2", "stage fig4", "stage reality", "stage report-classifiers", "stage report-robot",
+    "stage summary", "bench classifier", "bench replay",
+)
+
+
 def _stage_cases(f: dict[str, Path]) -> dict[str, tuple[tuple[object, ...], Path]]:
-    """Per stage command: (arguments, the file the error must name), once with a missing input, once with a text file."""
+    """Per command: (arguments, the file the error must name), once with a missing input, once with a text file."""
     cfg = ("--config", CONFIG)
     out = f["out"]
     cases: dict[str, tuple[tuple[object, ...], Path]] = {}
     for kind in ("missing", "text"):
         src = f[kind]
-        cases[f"kinematics-{kind}"] = (("stage", "kinematics", src, "--steps", out / "s.parquet", "--summary",
-                                        out / "u.parquet", "--manifest", out / "m.tsv", *cfg), src)
-        cases[f"collect-{kind}"] = (("stage", "collect", "--steps", src, "--summary", src, "--manifest", src,
-                                     "--trials", out / "t.parquet", "--trial-summary", out / "u.parquet",
-                                     "--rejected", out / "r.tsv"), src)
-        cases[f"train-set-{kind}"] = (("stage", "train-set", src, "-o", out / "train.parquet", *cfg), src)
-        cases[f"fit-{kind}"] = (("stage", "fit", src, "-o", out / "models", *cfg), src)
-        cases[f"model-selection-{kind}"] = (("stage", "model-selection", src, "-o", out / "ms.csv", *cfg), src)
-        cases[f"replay-{kind}"] = (("stage", "replay", src, "--models", f["models"], "--train", src, "--out-dir",
-                                    out / "replay", "--predictions", out / "p.parquet", *cfg), src)
-        cases[f"robot-predictions-{kind}"] = (("stage", "robot", f["empty"], "--predictions", src, "--rrd-dir",
-                                               out / "rrd", "--outcomes", out / "o.parquet", *cfg), src)
-        cases[f"fig2-{kind}"] = (("stage", "fig2", "--summary", src, "-o", out / "fig2", *cfg), src)
-        cases[f"fig4-{kind}"] = (("stage", "fig4", "--trials", src, "--summary", src, "--models", f["models"],
-                                  "-o", out / "fig4", *cfg), src)
-        cases[f"report-classifiers-{kind}"] = (("stage", "report-classifiers", "--predictions", src, "--replay",
-                                                f["empty"], "--out-dir", out / "report"), src)
-        cases[f"report-robot-{kind}"] = (("stage", "report-robot", "--predictions", src, "--outcomes", src,
-                                          "--out-dir", out / "report", *cfg), src)
+        cases[f"stage-ingest-{kind}"] = (("stage", "ingest", "p01", "--logs", src, "--task", "handover",
+                                          "--out-dir", out / "mcap", "--manifest", out / "i.tsv", *cfg), src)
+        cases[f"stage-kinematics-{kind}"] = (("stage", "kinematics", src, "--steps", out / "s.parquet", "--summary",
+                                              out / "u.parquet", "--manifest", out / "m.tsv",
+                                              "--stream", out / "c.parquet", *cfg), src)
+        cases[f"stage-collect-{kind}"] = (("stage", "collect", "--steps", src, "--summary", src, "--manifest", src,
+                                           "--trials", out / "t.parquet", "--trial-summary", out / "u.parquet",
+                                           "--rejected", out / "r.tsv"), src)
+        cases[f"stage-fold-data-{kind}"] = (("stage", "fold-data", "paper", "--participant", "p01", "--steps", src,
+                                             "--stream", src, "-o", out / "train.parquet",
+                                             "--stream-out", out / "train_stream.parquet"), src)
+        cases[f"stage-fold-data-stream-{kind}"] = (("stage", "fold-data", "paper", "--participant", "p01",
+                                                    "--steps", f["table"], "--stream", src,
+                                                    "-o", out / "train.parquet",
+                                                    "--stream-out", out / "train_stream.parquet"), src)
+        cases[f"stage-fit-{kind}"] = (("stage", "fit", "paper", "--participant", "p01", "--train", src,
+                                       "--stream", src, "-o", out / "folds" / "paper", *cfg), src)
+        cases[f"stage-replay-{kind}"] = (("stage", "replay", src, "--stream", src, "--fold", f["no_selection"],
+                                          "--out-dir", out / "replay", "--predictions", out / "p.parquet",
+                                          "--anticipation", out / "a.parquet", *cfg), src)
+        cases[f"stage-robot-predictions-{kind}"] = (("stage", "robot", f["empty"], "--predictions", src,
+                                                     "--rrd-dir", out / "rrd", "--outcomes", out / "o.parquet",
+                                                     *cfg), src)
+        cases[f"stage-fig2-{kind}"] = (("stage", "fig2", "--summary", src, "-o", out / "fig2", *cfg), src)
+        cases[f"stage-fig4-{kind}"] = (("stage", "fig4", "--trials", src, "--summary", src, "--models", f["models"],
+                                        "-o", out / "fig4", *cfg), src)
+        cases[f"stage-reality-{kind}"] = (("stage", "reality", "--summary", src, "-o", out / "reality.csv",
+                                           "--markdown", out / "reality.md"), src)
+        cases[f"stage-report-classifiers-{kind}"] = (("stage", "report-classifiers", "--predictions", src,
+                                                      "--anticipation", src, "--replay", f["empty"],
+                                                      "--fold", f["empty"], "--out-dir", out / "report", *cfg), src)
+        cases[f"stage-report-classifiers-anticipation-{kind}"] = (
+            ("stage", "report-classifiers", "--predictions", f["table"], "--anticipation", src, "--replay",
+             f["empty"], "--fold", f["empty"], "--out-dir", out / "report", *cfg), src)
+        cases[f"stage-report-robot-{kind}"] = (("stage", "report-robot", "--predictions", src, "--outcomes", src,
+                                                "--out-dir", out / "report", *cfg), src)
         cases[f"inspect-{kind}"] = (("inspect", src), src)
         cases[f"export-{kind}"] = (("export", src, "-o", out / "x.csv"), src)
         cases[f"ingest-{kind}"] = (("ingest", src, "-o", out / "x.mcap", "--participant", "p", "--object", "o",
                                     "--condition", "full", "--trial", "1", *cfg), src)
-    cases["summary-missing"] = (("stage", "summary", "--results", f["empty"], "--logs", "logs", "-o",
-                                 out / "summary.md"), f["empty"] / "report" / "predictions.csv")
-    cases["sweep-models"] = (("stage", "sweep", "--models", f["models"], "--train", f["text"], "-o", out / "sw.csv",
-                              *cfg), f["models"])
+        # a config that is missing, or not a mapping (a CSV is a YAML string)
+        cases[f"synth-config-{kind}"] = (("synth", "-o", out / "logs", "--config", src), src)
+        cases[f"robot-demo-config-{kind}"] = (("robot", "demo", "--rrd", out / "demo.rrd", "--config", src), src)
+        cases[f"stage-fit-config-{kind}"] = (("stage", "fit", "paper", "--participant", "p01", "--train",
+                                              f["table"], "--stream", f["table"], "-o", out / "folds" / "paper",
+                                              "--config", src), src)
+    cases["stage-summary-missing"] = (("stage", "summary", "--results", f["empty"], "--logs", "logs", "-o",
+                                       out / "summary.md", *cfg), f["empty"] / "report" / "predictions.csv")
+    # a fold folder that is missing, whose models are not models, or that has no selection.json
+    cases["stage-replay-fold-missing"] = (("stage", "replay", f["table"], "--stream", f["table"], "--fold",
+                                           f["missing"], "--out-dir", out / "replay", "--predictions",
+                                           out / "p.parquet", "--anticipation", out / "a.parquet", *cfg), f["missing"])
+    cases["stage-replay-fold-models-text"] = (("stage", "replay", f["table"], "--stream", f["table"], "--fold",
+                                               f["bad_fold"], "--out-dir", out / "replay", "--predictions",
+                                               out / "p.parquet", "--anticipation", out / "a.parquet", *cfg),
+                                              f["bad_fold"] / "models" / "not_careful.json")
+    cases["stage-replay-fold-no-selection"] = (("stage", "replay", f["table"], "--stream", f["table"], "--fold",
+                                                f["no_selection"], "--out-dir", out / "replay", "--predictions",
+                                                out / "p.parquet", "--anticipation", out / "a.parquet", *cfg),
+                                               f["no_selection"] / "selection.json")
+    cases["stage-report-classifiers-fold-no-selection"] = (
+        ("stage", "report-classifiers", "--predictions", f["table"], "--anticipation", f["table"], "--replay",
+         f["empty"], "--fold", f["no_selection"], "--out-dir", out / "report", *cfg),
+        f["no_selection"] / "selection.json")
     cases["bench-classifier-models"] = (("bench", "classifier", "--json", out / "b.json", "--models", f["models"],
                                          *cfg), f["models"])
+    cases["bench-classifier-models-missing"] = (("bench", "classifier", "--json", out / "b.json", "--models",
+                                                 f["missing"], *cfg), f["missing"])
     cases["bench-replay-trials"] = (("bench", "replay", "--json", out / "b.json", "--trials", f["text"], *cfg),
                                     f["text"])
-    cases["ingest-logs-missing"] = (("stage", "ingest", "p01", "--logs", f["missing"], "--task", "handover",
-                                     "--out-dir", out / "mcap", "--manifest", out / "i.tsv", *cfg), f["missing"])
-    cases["robot-replay-missing"] = (("stage", "robot", f["missing"], "--predictions", f["text"], "--rrd-dir",
-                                      out / "rrd", "--outcomes", out / "o.parquet", *cfg), f["missing"])
+    cases["bench-replay-trials-missing"] = (("bench", "replay", "--json", out / "b.json", "--trials", f["missing"],
+                                             *cfg), f["missing"])
+    cases["stage-robot-replay-missing"] = (("stage", "robot", f["missing"], "--predictions", f["text"],
+                                            "--rrd-dir", out / "rrd", "--outcomes", out / "o.parquet", *cfg),
+                                           f["missing"])
     return cases
 
 
-CASES = sorted(_stage_cases({k: Path(k) for k in ("missing", "text", "empty", "models", "out")}))
+_NAMES = ("missing", "text", "empty", "models", "out", "table", "bad_fold", "no_selection")
+CASES = sorted(_stage_cases({k: Path(k) for k in _NAMES}))
+
+
+def test_the_cases_cover_every_command(capsys: pytest.CaptureFixture[str]) -> None:
+    """Each command of the app has cases (so a new command needs its own), and no case runs a removed one."""
+    code, out, _ = run(capsys, "stage", "--help")
+    assert code == 0
+    listed = {f"stage {c}" for c in COMMANDS_IN_HELP(out)}
+    assert listed == {c for c in COMMANDS if c.startswith("stage ")}, listed
+    covered = {" ".join(str(a) for a in args[:2]) if args[0] in ("stage", "robot", "bench") else str(args[0])
+               for args, _ in _stage_cases({k: Path(k) for k in _NAMES}).values()}
+    assert covered == set(COMMANDS), set(COMMANDS) ^ covered
+
+
+def COMMANDS_IN_HELP(text: str) -> set[str]:  # noqa: N802 - reads as a constant of the help screen
+    """Command names of a typer/rich help screen's Commands panel."""
+    import re
+
+    names = set()
+    in_panel = False
+    for line in text.splitlines():
+        if "Commands" in line:
+            in_panel = True
+            continue
+        if in_panel:
+            m = re.match(r"[│|]\s(\S+)\s{2,}", line)
+            if m:
+                names.add(m.group(1))
+    return names
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -120,4 +221,5 @@ def test_every_command_names_the_bad_input_in_one_line(
     args, culprit = _stage_cases(files)[case]
     _, line = one_error(capsys, *args)
     assert line.startswith(f"error: {culprit}"), line
-    assert not (files["out"] / "models" / "careful.json").exists()
+    assert not (files["out"] / "folds" / "paper" / "selection.json").exists()
+    assert not (files["out"] / "p.parquet").exists()

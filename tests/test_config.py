@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 from pathlib import Path
 
 import jsonschema
@@ -122,14 +123,34 @@ def test_shipped_config_validates(validator, shipped: dict) -> None:
 
 def test_every_key_the_code_reads_is_in_the_shipped_config(shipped: dict) -> None:
     for key in (
-        "tasks.handover.body", "tasks.pick-place.body", "tasks.pick-place.target",
-        "ingest.max_gap_s", "ingest.min_samples", "ingest.max_file_mb",
-        "kinematics.rate_hz", "split.train.participants", "split.train.objects",
-        "models.n_components", "models.max_components", "models.objective",
-        "classifier.eps", "classifier.dt", "classifier.llr_threshold",
-        "classifier.llr_correlation_time_s", "classifier.baseline_C", "seed", "strict",
+        "tasks.handover.body", "tasks.pick-place.body", "tasks.pick-place.target", "tasks.handover.online_target",
+        "ingest.max_gap_s", "ingest.min_samples", "ingest.max_file_mb", "ingest.legacy_frame_column",
+        "kinematics.rate_hz", "kinematics.causal_window_s", "kinematics.causal_order",
+        "split.train.participants", "split.train.objects", "models.subsample",
+        "classifier.dt", "classifier.llr_correlation_time_s", "seed", "strict",
+        *(f"selection.{k}" for k in ("objective", "n_components", "eps", "paper_commit", "llr_commit", "baseline_C",
+                                     "baseline_commit", "transfer_C", "transfer_calibration", "transfer_commit")),
+        "evaluation.lopo", "evaluation.lopo_train_tasks", "evaluation.early_s", "evaluation.bootstrap",
+        "robot.classifier",
     ):
         get(shipped, key)
+
+
+#: ``get(cfg, "a.b")`` with a literal key, anywhere in the package.
+_LITERAL_GET = re.compile(r"""\bget\(\s*cfg\s*,\s*"([A-Za-z0-9_.-]+)"\s*\)""")
+
+
+def test_every_literal_key_in_the_source_is_in_the_shipped_config(shipped: dict) -> None:
+    """A key the code reads and the config no longer has fails at run time with 'config key ... is missing'."""
+    missing = []
+    for path in sorted((REPO / "src" / "carefulness").rglob("*.py")):
+        for m in _LITERAL_GET.finditer(path.read_text(encoding="utf-8")):
+            try:
+                get(shipped, m.group(1))
+            except ConfigError:
+                line = path.read_text(encoding="utf-8")[: m.start()].count("\n") + 1
+                missing.append(f"{path.relative_to(REPO)}:{line}: {m.group(1)}")
+    assert not missing, "keys read by the code but absent from workflow/config.yaml:\n" + "\n".join(missing)
 
 
 def _mutated(cfg: dict, dotted: str, value) -> dict:
@@ -155,12 +176,24 @@ def _mutated(cfg: dict, dotted: str, value) -> dict:
         ("split.train.participants", "p01"),
         ("split.train.participants", []),
         ("split.train.objects", ["red-cup", "red-cup"]),
-        ("models.n_components", "aic"),
-        ("models.objective", "mle"),
+        ("models.subsample", 0),
+        ("selection.n_components", ["aic"]),
+        ("selection.n_components", 4),
+        ("selection.n_components", []),
+        ("selection.objective", ["mle"]),
+        ("selection.eps", [-4.0]),
+        ("selection.eps", [4.0, 4.0]),
+        ("selection.paper_commit", [0.4]),
+        ("selection.llr_commit", [1.5]),
+        ("selection.transfer_calibration", ["global"]),
+        ("evaluation.lopo", "yes"),
+        ("evaluation.lopo_train_tasks", []),
+        ("evaluation.bootstrap", 10),
+        ("evaluation.early_s", 0),
         ("tasks.pick-place.target", [0.45, 0.0]),
         ("tasks.handover.target", "start"),
         ("tasks.handover.body", ""),
-        ("classifier.eps", -4.0),
+        ("classifier.dt", -0.01),
     ],
 )
 def test_wrong_type_or_value_fails(validator, shipped: dict, key: str, value) -> None:
@@ -175,7 +208,9 @@ def test_unknown_key_fails(validator, shipped: dict, where: str) -> None:
         validator.validate(bad)
 
 
-@pytest.mark.parametrize("section", ["logs", "tasks", "ingest", "kinematics", "split", "models", "classifier"])
+@pytest.mark.parametrize(
+    "section", ["logs", "tasks", "ingest", "kinematics", "split", "models", "classifier", "selection", "evaluation"]
+)
 def test_missing_section_fails(validator, shipped: dict, section: str) -> None:
     bad = copy.deepcopy(shipped)
     del bad[section]
@@ -183,6 +218,16 @@ def test_missing_section_fails(validator, shipped: dict, section: str) -> None:
         validator.validate(bad)
 
 
-def test_bic_components_valid(validator, shipped: dict) -> None:
-    validator.validate(_mutated(shipped, "models.n_components", "bic"))
+def test_other_valid_values(validator, shipped: dict) -> None:
+    validator.validate(_mutated(shipped, "selection.n_components", [3]))  # a grid of one value: set, not chosen
+    validator.validate(_mutated(shipped, "selection.objective", ["likelihood", "mse"]))
+    validator.validate(_mutated(shipped, "selection.paper_commit", [0.5, 1.0]))  # both ends of a commitment
+    validator.validate(_mutated(shipped, "evaluation.lopo", False))
     validator.validate(_mutated(shipped, "tasks.pick-place.target", "final"))
+
+
+@pytest.mark.parametrize("key", ["classifier.eps", "classifier.llr_threshold", "models.n_components"])
+def test_keys_moved_to_the_selection_grids_are_refused(validator, shipped: dict, key: str) -> None:
+    """The values the selection chooses are no longer set by hand: the old keys are unknown keys now."""
+    with pytest.raises(jsonschema.ValidationError, match=key.split(".")[1]):
+        validator.validate(_mutated(shipped, key, 4.0))
