@@ -8,10 +8,10 @@ from pathlib import Path
 import polars as pl
 import pytest
 
-from _predictions import frame, make_pred, make_small_replays
+from _predictions import anticipation_frame, make_pred, make_small_replays, small_anticipation
 from carefulness.figures.beliefs import anticipation_figure, confusion_figure, fig5
 from carefulness.figures.style import SYNTHETIC_MARK
-from carefulness.report import tables
+from carefulness.report import scores
 
 
 @pytest.fixture()
@@ -25,14 +25,14 @@ def small_replays() -> tuple[dict, pl.DataFrame]:
 
 
 def test_anticipation_figure_with_no_trials(tmp_path: Path) -> None:
-    anticipation_figure(tables.anticipation({}, frame([])), tmp_path / "a", False)
+    anticipation_figure(scores.curve(anticipation_frame([])), tmp_path / "a", False)
     assert (tmp_path / "a.png").is_file()
 
 
 def _write_all(pred, replays, out: Path, synthetic: bool) -> list[Path]:
     confusion_figure(pred, out / "fig6", synthetic)
     fig5(replays, pred, out / "fig5", synthetic)
-    anticipation_figure(tables.anticipation(replays, pred), out / "anticipation", synthetic)
+    anticipation_figure(scores.curve(small_anticipation()), out / "anticipation", synthetic)
     return [out / f"{stem}.{ext}" for stem, ext in itertools.product(("fig6", "fig5", "anticipation"), ("png", "svg"))]
 
 

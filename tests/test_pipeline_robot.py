@@ -10,10 +10,9 @@ import pytest
 import yaml
 
 from carefulness.errors import StageError
-from carefulness.io.tables import polars_schema
+from _predictions import frame, pred_row
 from carefulness.pipeline.robot import cup_position, robot_participant
 from carefulness.record import verify_rrd
-from carefulness.schema import PREDICTIONS
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -54,17 +53,25 @@ def test_robot_participant_handles_each_trial_as_decided(tmp_path: Path, cfg) ->
         _replay_table("p01", o, c, t, xy).write_parquet(out)
         label = "careful" if c == "full" else "not_careful"
         for clf in ("paper", "llr", "baseline"):
-            preds.append({"participant": "p01", "object": o, "condition": c, "trial": t, "task": "handover",
-                          "synthetic": True, "split": "train", "true_label": label, "classifier": clf,
-                          "predicted_label": label, "decision_step": 10, "decision_time_s": 0.08,
-                          "p_careful": 0.8 if label == "careful" else 0.2, "committed": None, "n_steps": 90,
-                          "duration_s": 0.75})
+            # the empty trial: decided not careful at 0.08 s; the full one: never decided (the robot stays careful
+            # and starts when the motion ends)
+            preds.append(pred_row("p01", o, c, t, clf, label, split="train", synthetic=True, decision_time=0.08,
+                                  decided=c == "empty", motion_s=0.75))
+            # what the robot must not act on: the offline analysis and the lopo fold, both decided the other way
+            other = "careful" if label == "not_careful" else "not_careful"
+            for extra in ({"mode": "offline"}, {"fold": "lopo", "split": "lopo"}):
+                preds.append({**pred_row("p01", o, c, t, clf, other, split="train", synthetic=True,
+                                         decision_time=0.01, motion_s=0.75), **extra})
     pred_path = tmp_path / "p01.predictions.parquet"
-    pl.DataFrame(preds, schema=polars_schema(PREDICTIONS)).write_parquet(pred_path)
+    frame(preds).write_parquet(pred_path)
     n = robot_participant(replay, pred_path, cfg, tmp_path / "rrd" / "p01", tmp_path / "robot.parquet")
     assert n == 2
     out = pl.read_parquet(tmp_path / "robot.parquet").sort("condition")
     assert out["mode"].to_list() == ["not_careful", "careful"]
+    assert out["decided"].to_list() == [True, False]
+    # the robot starts when the decision is announced, or (undecided) when the motion ends
+    assert out["robot_start_s"].to_list() == [pytest.approx(0.08), pytest.approx(0.75)]
+    assert (out["completion_time_s"] > 0).all()
     assert out["torque_violations"].to_list() == [0, 0] and out["placed"].all()
     assert out.filter(pl.col("condition") == "empty")["n_spheres"][0] == 0
     assert out.filter(pl.col("condition") == "full")["spilled_fraction"][0] == 0.0  # careful never spills
