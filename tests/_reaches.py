@@ -102,3 +102,45 @@ def recording(
 
 
 ONE = Reach(t0=1.5, T=1.0, delta=(0.4, 0.1, 0.05))
+
+
+# --------------------------------------------------------------------------
+# labelled 3-D motions of a virtual cohort (classifier tests)
+# --------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Motion:
+    """One observed reach from its onset: times [s] since the recording's start, positions [m] (Z up), velocities
+    [m/s], speeds [m/s], and the target point [m] it heads for."""
+
+    t: np.ndarray
+    position: np.ndarray
+    velocity: np.ndarray
+    speed: np.ndarray
+    target: np.ndarray
+
+    @property
+    def x(self) -> np.ndarray:
+        return np.linalg.norm(self.position - self.target, axis=1)
+
+    @property
+    def xdot(self) -> np.ndarray:
+        d = self.position - self.target
+        x = np.linalg.norm(d, axis=1)
+        return np.einsum("ij,ij->i", d, self.velocity) / np.maximum(x, 1e-9)
+
+
+def person_motion(rng: np.random.Generator, careful: bool, tempo: float, lift: float, *,
+                  effect: float = 1.35, noise: float = 1e-4) -> Motion:
+    """A minimum-jerk reach of a person with their own ``tempo`` (speed factor) and ``lift`` [m]: careful reaches
+    last ``effect`` times longer and lift twice as high. Observed from 5 % to 95 % of the movement, 120 Hz."""
+    T = (0.8 * (effect if careful else 1.0) / tempo) * float(np.exp(rng.normal(0.0, 0.04)))
+    dz = lift * (2.0 if careful else 1.0) * float(np.exp(rng.normal(0.0, 0.05)))
+    delta = (0.35 + rng.normal(0.0, 0.01), 0.05, dz)
+    t0 = 0.15 + float(rng.uniform(0.0, 0.1))
+    t = np.arange(int(round((t0 + 0.05 * T) * RATE)), int(round((t0 + 0.95 * T) * RATE))) / RATE
+    p, v = min_jerk(t, [Reach(t0=t0, T=T, delta=delta)])
+    p = p + rng.normal(0.0, noise, p.shape)
+    end, _ = min_jerk(np.array([t0 + 2 * T]), [Reach(t0=t0, T=T, delta=delta)])
+    return Motion(t=t, position=p, velocity=v, speed=np.linalg.norm(v, axis=1), target=end[0])
