@@ -1,0 +1,202 @@
+"""Tests of carefulness.pipeline.models: a fold's training data, the settings chosen inside it, and its models.
+
+On the tiny cohort of tests/_cohort.py (p01, p02, p03 handing over two cups, p07 pick and place), with tiny
+selection grids (some settings chosen among two values, the others set by a grid of one).
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import polars as pl
+import pytest
+
+from _cohort import TINY_SELECTION, kinematics_tables
+from carefulness.errors import StageError
+from carefulness.io.modelfile import load_model, read_provenance
+from carefulness.pipeline.models import fit_sedss, fold_data, select_and_fit
+from carefulness.schema import TRIAL_KEY
+from carefulness.split import Fold
+from carefulness.trial import LABELS
+
+SETTINGS = ("objective", "n_components", "eps", "paper_commit", "llr_commit", "baseline_C", "baseline_commit",
+            "transfer_C", "transfer_calibration", "transfer_commit")
+
+
+def _keys(df: pl.DataFrame) -> set[tuple[str, ...]]:
+    return set(df.select(*TRIAL_KEY).unique().iter_rows())
+
+
+# -------------------------------------------------------------------------------------------------------- fold_data
+
+
+def test_fold_data_is_the_folds_labelled_trials(tiny_folds) -> None:
+    res = tiny_folds["res"]
+    everyone = pl.concat([pl.read_parquet(p) for p in kinematics_tables(res, ("p01", "p02", "p03", "p07"), "steps")])
+    for name, people, objects in (("paper", {"p01", "p02", "p03"}, {"red-cup"}),
+                                  ("lopo-p03", {"p01", "p02"}, {"red-cup", "plastic-cup"})):
+        d = tiny_folds["fold_dir"][name]
+        steps, stream = pl.read_parquet(d / "train.parquet"), pl.read_parquet(d / "train_stream.parquet")
+        assert set(steps["participant"].unique()) == people
+        assert set(steps["object"].unique()) == objects
+        assert set(steps["label"].unique()) == set(LABELS) and set(steps["task"].unique()) == {"handover"}
+        # exactly the trials of the fold's participants and objects, no more
+        want = everyone.filter(pl.col("participant").is_in(list(people)) & pl.col("object").is_in(list(objects))
+                               & pl.col("label").is_not_null())
+        assert _keys(steps) == _keys(want) and steps.height == want.height
+        assert _keys(stream) == _keys(steps)  # the causal streams of the same trials
+        assert tiny_folds["n_train"][name] == len(_keys(steps))
+    assert "p03" not in pl.read_parquet(tiny_folds["fold_dir"]["lopo-p03"] / "train.parquet")["participant"]
+
+
+def test_fold_data_ignores_tables_of_other_participants_and_unlabelled_trials(tiny_folds, tmp_path: Path) -> None:
+    """Tables of people outside the fold, passed in anyway, change nothing; a trial without a label is left out;
+    the paper's fold never trains on pick and place."""
+    res = tiny_folds["res"]
+    fold = tiny_folds["folds"]["lopo-p03"]
+    # p01's first trial relabelled as a half-full cup (no label)
+    p01 = pl.read_parquet(res / "kinematics" / "p01.parquet")
+    first = p01.select(*TRIAL_KEY).unique().sort(list(TRIAL_KEY)).row(0)
+    half = pl.col("trial") == first[3]
+    for c, v in zip(TRIAL_KEY[:3], first[:3]):
+        half = half & (pl.col(c) == v)
+    relabelled = {}
+    for kind, suffix in (("steps", "parquet"), ("stream", "stream.parquet")):
+        t = pl.read_parquet(res / "kinematics" / f"p01.{suffix}")
+        relabelled[kind] = tmp_path / f"p01.{suffix}"
+        t.with_columns(pl.when(half).then(None).otherwise(pl.col("label")).alias("label")).write_parquet(
+            relabelled[kind])
+    n = fold_data(fold, [relabelled["steps"], *kinematics_tables(res, ("p02", "p03", "p07"), "steps")],
+                  [relabelled["stream"], *kinematics_tables(res, ("p02", "p03", "p07"), "stream")],
+                  tmp_path / "t.parquet", tmp_path / "s.parquet")
+    steps = pl.read_parquet(tmp_path / "t.parquet")
+    assert set(steps["participant"].unique()) == {"p01", "p02"}
+    assert first not in _keys(steps) and first not in _keys(pl.read_parquet(tmp_path / "s.parquet"))
+    assert n == tiny_folds["n_train"]["lopo-p03"] - 1
+    # pick and place is never the paper's training data, whoever the config names
+    with pytest.raises(StageError, match="no training trial with label"):
+        fold_data(Fold("paper", ("p07",), ("blue-mug",), None), kinematics_tables(res, ("p07",), "steps"),
+                  kinematics_tables(res, ("p07",), "stream"), tmp_path / "pp.parquet", tmp_path / "pps.parquet")
+
+
+def test_fold_data_refuses_a_fold_without_a_label(tiny_folds, tmp_path: Path) -> None:
+    res = tiny_folds["res"]
+    only_full = tmp_path / "p01.parquet"
+    pl.read_parquet(res / "kinematics" / "p01.parquet").filter(pl.col("label") == "careful").write_parquet(only_full)
+    out, out_s = tmp_path / "t.parquet", tmp_path / "s.parquet"
+    with pytest.raises(StageError) as err:
+        fold_data(Fold("lopo-p02", ("p01",), ("red-cup",), "p02"), [only_full],
+                  kinematics_tables(res, ("p01",), "stream"), out, out_s)
+    assert str(err.value) == ("fold lopo-p02: no training trial with label 'not_careful' among participants p01 "
+                              "and objects red-cup")
+    with pytest.raises(StageError, match=r"^fold lopo-all: no training trial with label 'not_careful' among "
+                                         r"participants \(none\)$"):
+        fold_data(Fold("lopo-all", (), None, None), kinematics_tables(res, ("p01",), "steps"),
+                  kinematics_tables(res, ("p01",), "stream"), out, out_s)
+    assert not out.exists() and not out_s.exists()
+
+
+# --------------------------------------------------------------------------------------------------- select_and_fit
+
+
+def test_select_and_fit_writes_models_and_the_chosen_values(tiny_folds) -> None:
+    for name in ("paper", "lopo-p03"):
+        d = tiny_folds["fold_dir"][name]
+        fold = tiny_folds["folds"][name]
+        chosen = json.loads((d / "selection.json").read_text(encoding="utf-8"))
+        assert chosen == tiny_folds["chosen"][name]
+        assert chosen["fold"] == name and chosen["participants"] == list(fold.participants)
+        assert chosen["objects"] == (None if fold.objects is None else list(fold.objects))
+        assert chosen["selected_by"] == "leave-one-participant-out over the fold's training participants"
+        for key in SETTINGS:
+            assert chosen[key] in TINY_SELECTION[key], key
+        assert chosen["set_not_chosen"] == sorted(k for k in SETTINGS if len(TINY_SELECTION[k]) == 1)
+        # every inner score, and the chosen value is the best of its grid (the first on a tie)
+        scores = pl.read_csv(d / "selection.csv")
+        assert scores.columns == ["fold", "setting", "value", "score", "result"]
+        assert set(scores["fold"]) == {name}
+        k_rows = scores.filter(pl.col("setting") == "objective, n_components")
+        assert k_rows["value"].to_list() == ["likelihood, 1", "likelihood, 2"]
+        assert set(k_rows["score"]) == {"heldout_mean_cond_logdensity"}
+        best = k_rows.row(int(np.argmax(k_rows["result"].to_numpy())), named=True)
+        assert best["value"] == f"likelihood, {chosen['n_components']}"
+        for key in ("eps", "paper_commit"):
+            rows = scores.filter(pl.col("setting") == key)
+            assert [float(v) for v in rows["value"]] == TINY_SELECTION[key]
+            assert float(rows["value"][int(np.argmax(rows["result"].to_numpy()))]) == chosen[key], key
+        cal = scores.filter(pl.col("setting") == "transfer_calibration")
+        assert cal["value"].to_list() == ["none", "participant"]
+        assert cal["value"][int(np.argmax(cal["result"].to_numpy()))] == chosen["transfer_calibration"]
+        # the models: one per label, fitted on the fold's trials only, with the chosen K and objective
+        for label in LABELS:
+            m = load_model(d / "models" / f"{label}.json")
+            assert m.n_components == chosen["n_components"] and m.objective == chosen["objective"]
+            prov = read_provenance(d / "models" / f"{label}.json")["provenance"]
+            assert prov["fold"] == name and prov["label"] == label
+            assert {t.split("/")[0] for t in prov["training_trials"]} == set(fold.participants)
+            assert all(t.split("/")[2] == {"careful": "full", "not_careful": "empty"}[label]
+                       for t in prov["training_trials"])
+
+
+def test_select_and_fit_never_reads_a_held_out_participant(tiny_folds, tmp_path: Path) -> None:
+    """lopo-p03's choices and models stay byte for byte the same when p03's (and p07's) data are changed beyond
+    recognition and handed to the fold anyway: nothing of them gets in."""
+    res = tiny_folds["res"]
+    fold = tiny_folds["folds"]["lopo-p03"]
+    bad = {}
+    for p in ("p03", "p07"):
+        for suffix in ("parquet", "stream.parquet"):
+            t = pl.read_parquet(res / "kinematics" / f"{p}.{suffix}")
+            flipped = pl.when(pl.col("label") == "careful").then(pl.lit("not_careful")).otherwise(pl.lit("careful"))
+            t = t.with_columns(flipped.alias("label"), (pl.col("x") * 3.0 + 0.1).alias("x"),
+                               (pl.col("xdot") * -2.0).alias("xdot"), (pl.col("speed") * 5.0).alias("speed"))
+            bad[(p, suffix)] = tmp_path / f"{p}.{suffix}"
+            t.write_parquet(bad[(p, suffix)])
+    d = tmp_path / "lopo-p03"
+    fold_data(fold, [*kinematics_tables(res, ("p01", "p02"), "steps"), bad[("p03", "parquet")],
+                     bad[("p07", "parquet")]],
+              [*kinematics_tables(res, ("p01", "p02"), "stream"), bad[("p03", "stream.parquet")],
+               bad[("p07", "stream.parquet")]], d / "train.parquet", d / "train_stream.parquet")
+    ref = tiny_folds["fold_dir"]["lopo-p03"]
+    for f in ("train.parquet", "train_stream.parquet"):
+        assert (d / f).read_bytes() == (ref / f).read_bytes(), f
+    chosen = select_and_fit(fold, d / "train.parquet", d / "train_stream.parquet", tiny_folds["cfg"], d)
+    assert chosen == tiny_folds["chosen"]["lopo-p03"]
+    for f in ("selection.json", "selection.csv", "models/careful.json", "models/not_careful.json"):
+        assert (d / f).read_bytes() == (ref / f).read_bytes(), f
+
+
+def test_a_single_training_participant_sets_the_grids_first_values(tiny_folds, tmp_path: Path) -> None:
+    res = tiny_folds["res"]
+    fold = Fold("paper", ("p03",), ("red-cup",), None)
+    d = tmp_path / "paper"
+    fold_data(fold, kinematics_tables(res, ("p03",), "steps"), kinematics_tables(res, ("p03",), "stream"),
+              d / "train.parquet", d / "train_stream.parquet")
+    chosen = select_and_fit(fold, d / "train.parquet", d / "train_stream.parquet", tiny_folds["cfg"], d)
+    assert chosen["selected_by"] == "the grids' first values (a single training participant)"
+    for key in SETTINGS:
+        assert chosen[key] == TINY_SELECTION[key][0], key
+    # nothing to hold out: no inner score
+    assert pl.read_csv(d / "selection.csv")["result"].is_nan().all()
+
+
+def test_fit_sedss_one_model_per_label_and_reproducible(tiny_folds) -> None:
+    steps = pl.read_parquet(tiny_folds["fold_dir"]["paper"] / "train.parquet")
+    a = fit_sedss(steps, 2, "likelihood", seed=5, subsample=12)
+    b = fit_sedss(steps.sample(fraction=1.0, shuffle=True, seed=1), 2, "likelihood", seed=5, subsample=12)
+    assert len(a) == len(LABELS)
+    for m, n, label in zip(a, b, LABELS):
+        assert m.n_components == 2
+        np.testing.assert_array_equal(m.means_, n.means_)  # row order does not matter: sorted by trial and step
+        n_samples = steps.filter((pl.col("label") == label) & (pl.col("step") % 12 == 0)).height
+        assert m.n_samples_ == n_samples
+
+
+def test_select_and_fit_output_folder_is_complete(tiny_folds) -> None:
+    d = tiny_folds["fold_dir"]["paper"]
+    assert sorted(p.relative_to(d).as_posix() for p in d.rglob("*") if p.is_file()) == [
+        "models/careful.json", "models/not_careful.json", "selection.csv", "selection.json", "train.parquet",
+        "train_stream.parquet"]
+    assert not list(d.rglob("*.tmp*"))
