@@ -174,3 +174,13 @@ def test_lopo_fold_of() -> None:
     assert lopo_fold_of("p01", ["paper"]) is None
     assert lopo_fold_of("p0", names) == LOPO_ALL  # whole names, not prefixes
     assert lopo_fold_of("p01", {"paper": 1, "lopo-p01": 2}) == "lopo-p01"  # a dict of folds works too
+
+
+def test_a_participant_named_all_is_still_held_out() -> None:
+    """Participant folders are free names: one called 'all' must not share its fold with lopo-all (trained on the
+    whole pool, 'all' included) when someone is outside the pool."""
+    tasks = {"all": "handover", "p01": "handover", "p02": "handover", "p07": "pick-place"}
+    f = folds(lopo_cfg(participants=("p01",)), tasks)
+    for p in tasks:
+        name = lopo_fold_of(p, f)
+        assert name is not None and p not in f[name].participants, (p, name, f[name])
