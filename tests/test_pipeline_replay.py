@@ -25,21 +25,8 @@ RECORDING_COLUMNS = ("step", "t", "x", "xdot", "px", "py", "pz", "f_not_careful"
 
 
 @pytest.fixture(scope="module")
-def replayed(tiny_folds, tmp_path_factory):
-    res = tiny_folds["res"]
-    out = tmp_path_factory.mktemp("replay")
-    folds = [tiny_folds["fold_dir"]["paper"], tiny_folds["fold_dir"]["lopo-p03"]]
-    got = {}
-    for p in ("p03", "p07"):
-        n = replay_participant(res / "kinematics" / f"{p}.parquet", res / "kinematics" / f"{p}.stream.parquet",
-                               folds, tiny_folds["cfg"], out / "replay" / p, out / f"{p}.parquet",
-                               out / f"{p}.anticipation.parquet")
-        got[p] = {"n": n, "pred": pl.read_parquet(out / f"{p}.parquet"),
-                  "ant": pl.read_parquet(out / f"{p}.anticipation.parquet"), "dir": out / "replay" / p,
-                  "steps": pl.read_parquet(res / "kinematics" / f"{p}.parquet"),
-                  "stream": pl.read_parquet(res / "kinematics" / f"{p}.stream.parquet")}
-    got["out"] = out
-    return got
+def replayed(tiny_replay):
+    return tiny_replay
 
 
 def _trials(df: pl.DataFrame) -> set[tuple[str, ...]]:
