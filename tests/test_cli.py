@@ -9,6 +9,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import re
+
 import numpy as np
 import pytest
 
@@ -186,21 +188,26 @@ _NAMES = ("missing", "text", "empty", "models", "out", "table", "bad_fold", "no_
 CASES = sorted(_stage_cases({k: Path(k) for k in _NAMES}))
 
 
+#: Commands that read no input file (they generate their own data): no missing-input case for them.
+NO_INPUT = {"bench ingest", "bench lasa", "bench controller"}
+
+
 def test_the_cases_cover_every_command(capsys: pytest.CaptureFixture[str]) -> None:
     """Each command of the app has cases (so a new command needs its own), and no case runs a removed one."""
-    code, out, _ = run(capsys, "stage", "--help")
-    assert code == 0
-    listed = {f"stage {c}" for c in COMMANDS_IN_HELP(out)}
-    assert listed == {c for c in COMMANDS if c.startswith("stage ")}, listed
+    listed = set()
+    for group in ((), ("stage",), ("robot",), ("bench",)):
+        code, out, _ = run(capsys, *group, "--help")
+        assert code == 0
+        listed |= {" ".join((*group, c)) for c in _commands_in_help(out)}
+    listed -= {"stage", "robot", "bench"}  # the groups themselves
+    assert listed - NO_INPUT == set(COMMANDS), listed ^ set(COMMANDS)
     covered = {" ".join(str(a) for a in args[:2]) if args[0] in ("stage", "robot", "bench") else str(args[0])
                for args, _ in _stage_cases({k: Path(k) for k in _NAMES}).values()}
     assert covered == set(COMMANDS), set(COMMANDS) ^ covered
 
 
-def COMMANDS_IN_HELP(text: str) -> set[str]:  # noqa: N802 - reads as a constant of the help screen
+def _commands_in_help(text: str) -> set[str]:
     """Command names of a typer/rich help screen's Commands panel."""
-    import re
-
     names = set()
     in_panel = False
     for line in text.splitlines():
