@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+import re
 from pathlib import Path
 
 import jsonschema
@@ -132,16 +133,36 @@ def test_shipped_config_validates(validator, shipped: dict) -> None:
 
 def test_every_key_the_code_reads_is_in_the_shipped_config(shipped: dict) -> None:
     for key in (
-        "tasks.handover.body", "tasks.pick-place.body", "tasks.pick-place.target",
-        "ingest.max_gap_s", "ingest.min_samples", "ingest.max_file_mb", "ingest.max_abs_position_m",
-        "ingest.max_speed_m_s", "ingest.max_accel_m_s2", "ingest.plausibility_baseline_s",
+        "tasks.handover.body", "tasks.pick-place.body", "tasks.pick-place.target", "tasks.handover.online_target",
+        "ingest.max_gap_s", "ingest.min_samples", "ingest.max_file_mb", "ingest.legacy_frame_column",
+        "ingest.max_abs_position_m", "ingest.max_speed_m_s", "ingest.max_accel_m_s2", "ingest.plausibility_baseline_s",
         "ingest.plausibility_window_s",
-        "kinematics.rate_hz", "split.train.participants", "split.train.objects",
-        "models.n_components", "models.max_components", "models.objective",
-        "classifier.eps", "classifier.dt", "classifier.llr_threshold",
-        "classifier.llr_correlation_time_s", "classifier.baseline_C", "seed", "strict",
+        "kinematics.rate_hz", "kinematics.causal_window_s", "kinematics.causal_order",
+        "split.train.participants", "split.train.objects", "models.subsample",
+        "classifier.dt", "classifier.llr_correlation_time_s", "seed", "strict",
+        *(f"selection.{k}" for k in ("objective", "n_components", "eps", "paper_commit", "llr_commit", "baseline_C",
+                                     "baseline_commit", "transfer_C", "transfer_calibration", "transfer_commit")),
+        "evaluation.lopo", "evaluation.lopo_train_tasks", "evaluation.early_s", "evaluation.bootstrap",
+        "robot.classifier",
     ):
         get(shipped, key)
+
+
+#: ``get(cfg, "a.b")`` with a literal key, anywhere in the package.
+_LITERAL_GET = re.compile(r"""\bget\(\s*cfg\s*,\s*"([A-Za-z0-9_.-]+)"\s*\)""")
+
+
+def test_every_literal_key_in_the_source_is_in_the_shipped_config(shipped: dict) -> None:
+    """A key the code reads and the config no longer has fails at run time with 'config key ... is missing'."""
+    missing = []
+    for path in sorted((REPO / "src" / "carefulness").rglob("*.py")):
+        for m in _LITERAL_GET.finditer(path.read_text(encoding="utf-8")):
+            try:
+                get(shipped, m.group(1))
+            except ConfigError:
+                line = path.read_text(encoding="utf-8")[: m.start()].count("\n") + 1
+                missing.append(f"{path.relative_to(REPO)}:{line}: {m.group(1)}")
+    assert not missing, "keys read by the code but absent from workflow/config.yaml:\n" + "\n".join(missing)
 
 
 def _mutated(cfg: dict, dotted: str, value) -> dict:
@@ -167,12 +188,24 @@ def _mutated(cfg: dict, dotted: str, value) -> dict:
         ("split.train.participants", "p01"),
         ("split.train.participants", []),
         ("split.train.objects", ["red-cup", "red-cup"]),
-        ("models.n_components", "aic"),
-        ("models.objective", "mle"),
+        ("models.subsample", 0),
+        ("selection.n_components", ["aic"]),
+        ("selection.n_components", 4),
+        ("selection.n_components", []),
+        ("selection.objective", ["mle"]),
+        ("selection.eps", [-4.0]),
+        ("selection.eps", [4.0, 4.0]),
+        ("selection.paper_commit", [0.4]),
+        ("selection.llr_commit", [1.5]),
+        ("selection.transfer_calibration", ["global"]),
+        ("evaluation.lopo", "yes"),
+        ("evaluation.lopo_train_tasks", []),
+        ("evaluation.bootstrap", 10),
+        ("evaluation.early_s", 0),
         ("tasks.pick-place.target", [0.45, 0.0]),
         ("tasks.handover.target", "start"),
         ("tasks.handover.body", ""),
-        ("classifier.eps", -4.0),
+        ("classifier.dt", -0.01),
     ],
 )
 def test_wrong_type_or_value_fails(validator, shipped: dict, key: str, value) -> None:
@@ -187,7 +220,9 @@ def test_unknown_key_fails(validator, shipped: dict, where: str) -> None:
         validator.validate(bad)
 
 
-@pytest.mark.parametrize("section", ["logs", "tasks", "ingest", "kinematics", "split", "models", "classifier"])
+@pytest.mark.parametrize(
+    "section", ["logs", "tasks", "ingest", "kinematics", "split", "models", "classifier", "selection", "evaluation"]
+)
 def test_missing_section_fails(validator, shipped: dict, section: str) -> None:
     bad = copy.deepcopy(shipped)
     del bad[section]
@@ -195,8 +230,11 @@ def test_missing_section_fails(validator, shipped: dict, section: str) -> None:
         validator.validate(bad)
 
 
-def test_bic_components_valid(validator, shipped: dict) -> None:
-    validator.validate(_mutated(shipped, "models.n_components", "bic"))
+def test_other_valid_values(validator, shipped: dict) -> None:
+    validator.validate(_mutated(shipped, "selection.n_components", [3]))  # a grid of one value: set, not chosen
+    validator.validate(_mutated(shipped, "selection.objective", ["likelihood", "mse"]))
+    validator.validate(_mutated(shipped, "selection.paper_commit", [0.5, 1.0]))  # both ends of a commitment
+    validator.validate(_mutated(shipped, "evaluation.lopo", False))
     validator.validate(_mutated(shipped, "tasks.pick-place.target", "final"))
 
 
@@ -235,13 +273,15 @@ def test_schema_problems_of_the_shipped_config_are_none(shipped: dict, schema: d
         ("seed", 1.5, "config key 'seed': 1.5 is not of type integer"),
         ("ingest.max_gap_s", "0.25", "config key 'ingest.max_gap_s': '0.25' is not of type number (a quoted value "
                                      "in YAML is text)"),
-        ("models.objective", "mle", "config key 'models.objective': 'mle' is not one of likelihood, mse"),
+        ("tasks.handover.online_target", "final", "config key 'tasks.handover.online_target': 'final' is not valid: "
+         "it must be \"participant\" or a fixed [x, y, z] in metres"),
         ("kinematics.main_fraction", 1.5, "config key 'kinematics.main_fraction': 1.5 is greater than the maximum of 1"),
         ("ingest.max_speed_m_s", 0, "config key 'ingest.max_speed_m_s': 0 is less than or equal to the minimum of 0"),
         ("tasks.pick-place.target", [0.45, 0.0],
          "config key 'tasks.pick-place.target': [0.45, 0.0] is not valid: it must be \"final\" (the trial's own final "
          "point) or a fixed [x, y, z] in metres"),
-        ("robot.classifier", "svm", "config key 'robot.classifier': 'svm' is not one of paper, llr, baseline"),
+        ("robot.classifier", "svm", "config key 'robot.classifier': 'svm' is not one of paper, llr, baseline, "
+                                    "transfer, majority, elapsed_threshold, peak_speed_threshold"),
     ],
 )
 def test_each_schema_problem_is_one_line_naming_the_key(shipped: dict, schema: dict, key: str, value,
@@ -256,7 +296,8 @@ def test_unknown_and_missing_keys_are_named_with_a_suggestion(shipped: dict, sch
     bad["classifer"] = {}
     assert _messages(schema_problems(bad, schema)) == [
         "config key 'classifer' (did you mean 'classifier'?) is unknown; the keys at the top level are classifier, "
-        "ingest, kinematics, logs, models, results, robot, seed, split, strict, tasks",
+        "conditions, evaluation, ingest, kinematics, logs, models, results, robot, seed, selection, split, strict, "
+        "tasks",
         "config key 'models' is missing (see workflow/config.yaml)",
         "config key 'ingest.max_gap' (did you mean 'ingest.max_gap_s'?) is unknown; the keys of 'ingest' are "
         + ", ".join(sorted(shipped["ingest"])),
@@ -278,7 +319,7 @@ def test_command_line_overrides_get_the_schema_types(shipped: dict, schema: dict
     overrides = {"kinematics": {"rate_hz": 60, "savgol_order": 2}, "strict": "true",
                  "tasks": {"pick-place": {"target": [0.4, 0.0, 0.7]}},
                  "split": {"train": {"participants": ["01", "p02"], "objects": ["1"]}},
-                 "models": {"n_components": "bic"}}
+                 "selection": {"transfer_calibration": ["none"]}}
     cfg = _overridden(shipped, overrides)
     assert cfg["kinematics"]["rate_hz"] == "60" and cfg["split"]["train"]["participants"] == ["01", "p02"]
     changed = coerce_overrides(cfg, _overridden({}, overrides), schema)
@@ -287,16 +328,16 @@ def test_command_line_overrides_get_the_schema_types(shipped: dict, schema: dict
     assert cfg["tasks"]["pick-place"]["target"] == [0.4, 0.0, 0.7]
     # where the schema wants text, text stays text, even when it reads as a number
     assert cfg["split"]["train"] == {"participants": ["01", "p02"], "objects": ["1"]}
-    assert cfg["models"]["n_components"] == "bic"
+    assert cfg["selection"]["transfer_calibration"] == ["none"]
     assert schema_problems(cfg, schema) == []
 
 
 def test_an_override_that_is_wrong_whatever_its_type_stays_and_is_reported(shipped: dict, schema: dict) -> None:
-    overrides = {"kinematics": {"rate_hz": "fast"}, "classifier": {"eps": -1}}
+    overrides = {"kinematics": {"rate_hz": "fast"}, "evaluation": {"early_s": -1}}
     cfg = _overridden(shipped, overrides)
-    assert coerce_overrides(cfg, _overridden({}, overrides), schema) == ["classifier.eps"]
+    assert coerce_overrides(cfg, _overridden({}, overrides), schema) == ["evaluation.early_s"]
     assert _messages(schema_problems(cfg, schema)) == [
-        "config key 'classifier.eps': -1 is less than or equal to the minimum of 0",
+        "config key 'evaluation.early_s': -1 is less than or equal to the minimum of 0",
         "config key 'kinematics.rate_hz': 'fast' is not of type number (a quoted value in YAML is text)",
     ]
 
@@ -367,3 +408,8 @@ def test_workflow_problems_name_contradicting_keys(tmp_path: Path, shipped: dict
     ]
     assert workflow_problems(shipped, rows, logs, tmp_path / "elsewhere") == []
     assert len(workflow_problems(shipped, rows, logs, tmp_path)) == 1  # results above logs: also an overlap
+@pytest.mark.parametrize("key", ["classifier.eps", "classifier.llr_threshold", "models.n_components"])
+def test_keys_moved_to_the_selection_grids_are_refused(validator, shipped: dict, key: str) -> None:
+    """The values the selection chooses are no longer set by hand: the old keys are unknown keys now."""
+    with pytest.raises(jsonschema.ValidationError, match=key.split(".")[1]):
+        validator.validate(_mutated(shipped, key, 4.0))
