@@ -26,6 +26,11 @@ BIN = Path(sys.executable).parent
 SNAKEMAKE = BIN / "snakemake"
 COHORT = ("p01", "p03", "p07")
 SPLIT = "split={train: {participants: [p01], objects: [red-cup]}}"
+#: One value per selection grid (a grid of one value is a setting: no inner runs), a short bootstrap: the
+#: runs keep every fold (the paper's, leave-one-participant-out, the pool) at a fraction of the cost.
+SMALL = ("selection={n_components: [2], eps: [4.0], paper_commit: [0.7], llr_commit: [0.9], baseline_C: [1.0], "
+         "baseline_commit: [0.7], transfer_C: [0.1], transfer_calibration: [participant], transfer_commit: [0.7]}",
+         "evaluation={bootstrap: 100}")
 KEYS = ["participant", "object", "condition", "trial"]
 #: What differs between two runs of the same inputs: timings (logs, benchmarks).
 VOLATILE = ("logs", "benchmarks")
@@ -35,7 +40,7 @@ def targets(results: Path) -> list[str]:
     r = results
     return [str(p) for p in (
         r / "trials.parquet", r / "trial_summary.parquet", r / "ingest" / "rejected.tsv",
-        r / "models" / "not_careful.json", r / "models" / "careful.json",
+        r / "folds" / "paper" / "models" / "not_careful.json", r / "folds" / "paper" / "models" / "careful.json",
         r / "report" / "figures" / "fig2_duration_speed.png", r / "report" / "figures" / "fig4_models.png",
         r / "report" / "predictions.csv",
     )]
@@ -46,7 +51,7 @@ def snakemake_cmd(logs: Path, results: Path, *extra: str, config: tuple[str, ...
     """A plain `snakemake` from the project root (it finds workflow/Snakefile and the default profile)."""
     return [
         str(SNAKEMAKE), cores, "--nolock",
-        "--config", f"logs={logs}", f"results={results}", SPLIT, *config,
+        "--config", f"logs={logs}", f"results={results}", SPLIT, *SMALL, *config,
         *extra, "--", *(targets(results) if target is None else target),
     ]
 

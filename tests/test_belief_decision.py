@@ -68,7 +68,7 @@ def _reference(p: np.ndarray, threshold: float, n: int) -> tuple[int, int]:
     """The rule as the docstring states it, one step at a time: (step, label) of the first confident step."""
     for k in range(n):
         v = p[k]
-        if np.isfinite(v) and max(v, 1.0 - v) >= threshold - 1e-12:
+        if np.isfinite(v) and v != 0.5 and max(v, 1.0 - v) >= threshold - 1e-12:  # a tie leads nowhere
             return k, int(v >= 0.5)
     return -1, -1
 
@@ -91,9 +91,10 @@ def test_commit_is_the_first_step_reaching_the_threshold(P: np.ndarray, threshol
         if step >= 0:
             assert d.proba[i] == P[i, step]
             assert max(d.proba[i], 1 - d.proba[i]) >= threshold - 1e-12
-            # no earlier step was confident
+            # no earlier step was confident (a tie is never confident)
             earlier = P[i, :step]
-            assert not np.any(np.nan_to_num(np.maximum(earlier, 1 - earlier), nan=0.0) >= threshold - 1e-12)
+            assert not np.any((np.nan_to_num(np.maximum(earlier, 1 - earlier), nan=0.0) >= threshold - 1e-12)
+                              & (earlier != 0.5))
         else:
             assert np.isnan(d.proba[i])
 

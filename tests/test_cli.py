@@ -95,7 +95,7 @@ COMMANDS = (
     "ingest", "inspect", "export", "synth", "robot demo",
     "stage ingest", "stage kinematics", "stage collect", "stage fold-data", "stage fit", "stage replay",
     "stage robot", "stage fig2", "stage fig4", "stage reality", "stage report-classifiers", "stage report-robot",
-    "stage summary", "bench classifier", "bench replay",
+    "stage summary", "bench classifier", "bench replay", "readme-results",
 )
 
 
@@ -170,10 +170,15 @@ def _stage_cases(f: dict[str, Path]) -> dict[str, tuple[tuple[object, ...], Path
         ("stage", "report-classifiers", "--predictions", f["table"], "--anticipation", f["table"], "--replay",
          f["empty"], "--fold", f["no_selection"], "--out-dir", out / "report", *cfg),
         f["no_selection"] / "selection.json")
-    cases["bench-classifier-models"] = (("bench", "classifier", "--json", out / "b.json", "--models", f["models"],
-                                         *cfg), f["models"])
-    cases["bench-classifier-models-missing"] = (("bench", "classifier", "--json", out / "b.json", "--models",
-                                                 f["missing"], *cfg), f["missing"])
+    cases["bench-classifier-fold-models-text"] = (("bench", "classifier", "--json", out / "b.json", "--fold",
+                                                   f["bad_fold"], *cfg), f["bad_fold"] / "models" / "not_careful.json")
+    cases["bench-classifier-fold-missing"] = (("bench", "classifier", "--json", out / "b.json", "--fold",
+                                               f["missing"], *cfg), f["missing"])
+    cases["bench-replay-fold-no-selection"] = (("bench", "replay", "--json", out / "b.json", "--fold",
+                                                f["no_selection"], *cfg), f["no_selection"] / "selection.json")
+    # the README's results block: a missing summary, a summary or README without the block
+    cases["readme-results-summary-missing"] = (("readme-results", f["missing"], "--readme", f["text"]), f["missing"])
+    cases["readme-results-summary-text"] = (("readme-results", f["text"], "--readme", f["text"]), f["text"])
     cases["bench-replay-trials"] = (("bench", "replay", "--json", out / "b.json", "--trials", f["text"], *cfg),
                                     f["text"])
     cases["bench-replay-trials-missing"] = (("bench", "replay", "--json", out / "b.json", "--trials", f["missing"],

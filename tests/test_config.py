@@ -274,7 +274,7 @@ def test_schema_problems_of_the_shipped_config_are_none(shipped: dict, schema: d
         ("ingest.max_gap_s", "0.25", "config key 'ingest.max_gap_s': '0.25' is not of type number (a quoted value "
                                      "in YAML is text)"),
         ("tasks.handover.online_target", "final", "config key 'tasks.handover.online_target': 'final' is not valid: "
-         "it must be \"participant\" or a fixed [x, y, z] in metres"),
+         "it must be \"participant\" (the mean end point of the participant's other trials) or a fixed [x, y, z] in metres"),
         ("kinematics.main_fraction", 1.5, "config key 'kinematics.main_fraction': 1.5 is greater than the maximum of 1"),
         ("ingest.max_speed_m_s", 0, "config key 'ingest.max_speed_m_s': 0 is less than or equal to the minimum of 0"),
         ("tasks.pick-place.target", [0.45, 0.0],

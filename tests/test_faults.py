@@ -144,8 +144,9 @@ def test_3_replay_and_robot_on_empty_inputs_fail(capsys, tmp_path: Path, workflo
     a = workflow_runs["a"]
     steps = tmp_path / "steps.parquet"
     pl.read_parquet(a / "kinematics" / "p01.parquet").head(0).write_parquet(steps)
-    line = one_error(capsys, "stage", "replay", steps, "--models", a / "models", "--train", a / "train.parquet",
-                     "--out-dir", tmp_path / "replay", "--predictions", tmp_path / "p.parquet", "--config", CONFIG)
+    line = one_error(capsys, "stage", "replay", steps, "--stream", a / "kinematics" / "p01.stream.parquet",
+                     "--fold", a / "folds" / "paper", "--out-dir", tmp_path / "replay", "--predictions",
+                     tmp_path / "p.parquet", "--anticipation", tmp_path / "a.parquet", "--config", CONFIG)
     assert line == (f"error: {steps}: no trials in the table: nothing to replay (an empty input is accepted only "
                     "with the participant's manifests, --manifest, showing that every one of its files was rejected)")
     predictions = tmp_path / "predictions.parquet"
@@ -169,20 +170,26 @@ def test_3_replay_refuses_steps_that_are_not_the_accepted_trials(capsys, tmp_pat
     dropped = sorted(pl.read_parquet(steps).filter(pl.col("object") == "champagne")
                      .select("participant", "object", "condition", "trial").unique().iter_rows())
     shown = ", ".join("/".join(k) for k in dropped[:3]) + f" and {len(dropped) - 3} more"
-    line = one_error(capsys, "stage", "replay", partial, "--models", a / "models", "--train", a / "train.parquet",
-                     "--out-dir", tmp_path / "replay", "--predictions", tmp_path / "p.parquet",
+    line = one_error(capsys, "stage", "replay", partial, "--stream", a / "kinematics" / "p03.stream.parquet",
+                     "--fold", a / "folds" / "paper", "--out-dir", tmp_path / "replay", "--predictions",
+                     tmp_path / "p.parquet", "--anticipation", tmp_path / "a.parquet",
                      "--manifest", manifests[0], "--manifest", manifests[1], "--config", CONFIG)
     assert line == (f"error: {partial}: lacks {len(dropped)} accepted trial(s) ({shown}), by "
                     f"{manifests[0]}, {manifests[1]}; rerun the stage that wrote it")
 
 
-def test_3_a_training_set_without_a_trial_fails(capsys, tmp_path: Path,
-                                                                               workflow_runs) -> None:
+def test_3_a_training_set_without_a_trial_fails(capsys, tmp_path: Path, workflow_runs) -> None:
+    """The paper's fold without a trial of a label stops (nothing could be trained); a leave-one-participant-out
+    fold in the same state is written as it is, and the fit stage marks it untrained (test below)."""
     a = workflow_runs["a"]
-    line = one_error(capsys, "stage", "train-set", a / "kinematics" / "p07.parquet", "-o", tmp_path / "t.parquet",
-                     "--settings", json.dumps({"split": {"train": {"participants": ["p07"], "objects": ["blue-mug"]}}}))
-    assert line == ("error: no accepted training trial: participants p07 with objects blue-mug have none (every "
-                    "file rejected? results/ingest/rejected.tsv lists each with its reason)")
+    args = ("--participant", "p07", "--steps", a / "kinematics" / "p07.parquet", "--stream",
+            a / "kinematics" / "p07.stream.parquet", "--object", "blue-mug")
+    line = one_error(capsys, "stage", "fold-data", "paper", *args, "-o", tmp_path / "t.parquet",
+                     "--stream-out", tmp_path / "s.parquet")
+    assert line == ("error: fold paper: no training trial with label 'not_careful', 'careful' among participants p07 "
+                    "and objects blue-mug (their files rejected? results/ingest/rejected.tsv lists each with its "
+                    "reason)")
+    assert not (tmp_path / "t.parquet").exists()
 
 
 def test_3_the_trials_a_stage_must_find_are_those_no_stage_rejected(tmp_path: Path) -> None:
@@ -243,8 +250,13 @@ def test_3_a_participant_whose_every_file_is_rejected_is_reported_and_the_rest_r
         f" log files were rejected; {results / 'ingest' / 'rejected.tsv'} lists each with its reason",
         f"warning: participant p98 has no usable trial: all 3 of its files were rejected (each with its reason in "
         f"{results / 'ingest' / 'rejected.tsv'}); it is in no model, prediction or report",
+        "warning: fold lopo-p01 was not trained (no training trial with label 'not_careful', 'careful' among "
+        "participants p98); its trials have no prediction from it (summary.md lists it)",
     ]
-    pred = pl.read_csv(results / "report" / "predictions.csv")
+    hyper = pl.read_csv(results / "report" / "hyperparameters.csv")
+    assert hyper.filter(pl.col("fold") == "lopo-p01")["untrained"].to_list() == [
+        "no training trial with label 'not_careful', 'careful' among participants p98"]
+    pred = pl.read_csv(results / "report" / "predictions.csv", schema_overrides={"trial": pl.String})
     assert set(pred["participant"]) == {"p01"} and pred.height > 0
     assert pl.read_parquet(results / "robot" / "p98.parquet").height == 0
     assert "every file of the participant was rejected" in (results / "logs" / "replay" / "p98.log").read_text()
@@ -261,23 +273,25 @@ def test_4_stage_errors_are_one_line_for_empty_and_wrong_schema_tables_and_missi
     from carefulness.schema import TRIALS, names
 
     a = workflow_runs["a"]
+    fit = ("stage", "fit", "paper", "--participant", "p01", "--stream", a / "folds" / "paper" / "train_stream.parquet",
+           "-o", tmp_path / "m", "--config", CONFIG)
     empty = tmp_path / "empty.parquet"
     empty.write_bytes(b"")
-    assert one_error(capsys, "stage", "fit", empty, "-o", tmp_path / "m", "--config", CONFIG) == (
-        f"error: {empty}: empty file (0 bytes), not a Parquet table")
+    assert one_error(capsys, *fit, "--train", empty) == f"error: {empty}: empty file (0 bytes), not a Parquet table"
     wrong = a / "trial_summary.parquet"
     missing = [c for c in names(TRIALS) if c not in pl.read_parquet(wrong).columns]
-    assert one_error(capsys, "stage", "fit", wrong, "-o", tmp_path / "m", "--config", CONFIG) == (
+    assert one_error(capsys, *fit, "--train", wrong) == (
         f"error: {wrong}: lacks the column(s) {', '.join(missing)}; it is not the table this step reads "
         "(was it written by another version or another stage?)")
     text = a / "ingest" / "rejected.tsv"
-    assert one_error(capsys, "stage", "fit", text, "-o", tmp_path / "m", "--config", CONFIG) == (
-        f"error: {text}: not a Parquet table (it starts with b'part')")
-    nomodels = tmp_path / "models"
-    assert one_error(capsys, "stage", "replay", a / "kinematics" / "p01.parquet", "--models", nomodels, "--train",
-                     a / "train.parquet", "--out-dir", tmp_path / "r", "--predictions", tmp_path / "p.parquet",
+    assert one_error(capsys, *fit, "--train", text) == f"error: {text}: not a Parquet table (it starts with b'part')"
+    nomodels = tmp_path / "fold"
+    (nomodels / "models").mkdir(parents=True)
+    assert one_error(capsys, "stage", "replay", a / "kinematics" / "p01.parquet", "--stream",
+                     a / "kinematics" / "p01.stream.parquet", "--fold", nomodels, "--out-dir", tmp_path / "r",
+                     "--predictions", tmp_path / "p.parquet", "--anticipation", tmp_path / "a.parquet",
                      "--config", CONFIG) == (
-        f"error: {nomodels / 'not_careful.json'}: no such model file (run the fit stage first?)")
+        f"error: {nomodels / 'models' / 'not_careful.json'}: no such model file (run the fit stage first?)")
     assert not (tmp_path / "m").exists() and not (tmp_path / "p.parquet").exists()
 
 
@@ -356,11 +370,11 @@ def test_5_a_split_without_one_label_stops_at_start(workflow_runs, tmp_path: Pat
 
 
 def test_5_other_config_mistakes_stop_at_start_naming_the_key(workflow_runs) -> None:
-    assert start_errors(_dry(workflow_runs, "kinematics={rate: 60}", "models={objective: mle}", "seed=-3")) == [
+    assert start_errors(_dry(workflow_runs, "kinematics={rate: 60}", "selection={objective: [mle]}", "seed=-3")) == [
         "error: config key 'kinematics.rate' (did you mean 'kinematics.rate_hz'?) is unknown; the keys of "
         "'kinematics' are frozen_frames, glitch_frames, glitch_jump_m, main_fraction, merge_gap_s, min_duration_s, "
         "min_reach_m, offset_speed, onset_speed, rate_hz, reversal_window_s, savgol_order, savgol_window_s",
-        "error: config key 'models.objective': 'mle' is not one of likelihood, mse",
+        "error: config key 'selection.objective[0]': 'mle' is not one of likelihood, mse",
         "error: config key 'seed': -3 is less than the minimum of 0",
     ]
     logs = workflow_runs["logs"]

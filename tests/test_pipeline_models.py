@@ -14,7 +14,7 @@ import polars as pl
 import pytest
 
 from _cohort import TINY_SELECTION, kinematics_tables
-from carefulness.errors import StageError
+from carefulness.errors import ModelFileError, StageError
 from carefulness.io.modelfile import load_model, read_provenance
 from carefulness.pipeline.models import fit_sedss, fold_data, select_and_fit
 from carefulness.schema import TRIAL_KEY
@@ -81,21 +81,46 @@ def test_fold_data_ignores_tables_of_other_participants_and_unlabelled_trials(ti
                   kinematics_tables(res, ("p07",), "stream"), tmp_path / "pp.parquet", tmp_path / "pps.parquet")
 
 
-def test_fold_data_refuses_a_fold_without_a_label(tiny_folds, tmp_path: Path) -> None:
+def test_fold_data_refuses_a_paper_fold_without_a_label(tiny_folds, tmp_path: Path) -> None:
     res = tiny_folds["res"]
     only_full = tmp_path / "p01.parquet"
     pl.read_parquet(res / "kinematics" / "p01.parquet").filter(pl.col("label") == "careful").write_parquet(only_full)
     out, out_s = tmp_path / "t.parquet", tmp_path / "s.parquet"
     with pytest.raises(StageError) as err:
-        fold_data(Fold("lopo-p02", ("p01",), ("red-cup",), "p02"), [only_full],
+        fold_data(Fold("paper", ("p01",), ("red-cup",), None), [only_full],
                   kinematics_tables(res, ("p01",), "stream"), out, out_s)
-    assert str(err.value) == ("fold lopo-p02: no training trial with label 'not_careful' among participants p01 "
-                              "and objects red-cup")
-    with pytest.raises(StageError, match=r"^fold lopo-all: no training trial with label 'not_careful' among "
-                                         r"participants \(none\)$"):
-        fold_data(Fold("lopo-all", (), None, None), kinematics_tables(res, ("p01",), "steps"),
-                  kinematics_tables(res, ("p01",), "stream"), out, out_s)
+    assert str(err.value) == ("fold paper: no training trial with label 'not_careful' among participants p01 "
+                              "and objects red-cup (their files rejected? results/ingest/rejected.tsv lists each "
+                              "with its reason)")
     assert not out.exists() and not out_s.exists()
+
+
+def test_a_lopo_fold_without_a_label_is_written_and_fitted_as_untrained(tiny_folds, tmp_path: Path, capsys) -> None:
+    """A participant whose every file is rejected leaves a LOPO fold without a label: the run goes on without it."""
+    res = tiny_folds["res"]
+    fold = Fold("lopo-p02", (), None, "p02")  # every training participant's files rejected: no table at all
+    d = tmp_path / "lopo-p02"
+    n = fold_data(fold, [], [], d / "train.parquet", d / "train_stream.parquet")
+    assert n == 0 and pl.read_parquet(d / "train.parquet").height == 0
+    assert "warning: fold lopo-p02 cannot be trained (no training trial with label 'not_careful', 'careful' " \
+           "among participants (none))" in capsys.readouterr().err
+    chosen = select_and_fit(fold, d / "train.parquet", d / "train_stream.parquet", tiny_folds["cfg"], d)
+    why = "no training trial with label 'not_careful', 'careful' among participants (none)"
+    assert chosen["untrained"] == why
+    assert json.loads((d / "selection.json").read_text())["untrained"] == why
+    assert pl.read_csv(d / "selection.csv").height == 0
+    for label in LABELS:
+        with pytest.raises(ModelFileError, match=r"its fold was not trained \(no training trial"):
+            load_model(d / "models" / f"{label}.json")
+    # a fold with one label only (the other label's trials all rejected) is untrained the same way
+    only_full = tmp_path / "p01.parquet"
+    pl.read_parquet(res / "kinematics" / "p01.parquet").filter(pl.col("label") == "careful").write_parquet(only_full)
+    fold = Fold("lopo-p03", ("p01",), None, "p03")
+    d = tmp_path / "lopo-p03"
+    fold_data(fold, [only_full], kinematics_tables(res, ("p01",), "stream"), d / "train.parquet",
+              d / "train_stream.parquet")
+    chosen = select_and_fit(fold, d / "train.parquet", d / "train_stream.parquet", tiny_folds["cfg"], d)
+    assert chosen["untrained"] == "no training trial with label 'not_careful' among participants p01"
 
 
 # --------------------------------------------------------------------------------------------------- select_and_fit
@@ -115,7 +140,7 @@ def test_select_and_fit_writes_models_and_the_chosen_values(tiny_folds) -> None:
         assert chosen["set_not_chosen"] == sorted(k for k in SETTINGS if len(TINY_SELECTION[k]) == 1)
         # every inner score, and the chosen value is the best of its grid (the first on a tie)
         scores = pl.read_csv(d / "selection.csv")
-        assert scores.columns == ["fold", "setting", "value", "score", "result"]
+        assert scores.columns == ["fold", "setting", "value", "given", "score", "result"]
         assert set(scores["fold"]) == {name}
         k_rows = scores.filter(pl.col("setting") == "objective, n_components")
         assert k_rows["value"].to_list() == ["likelihood, 1", "likelihood, 2"]
@@ -126,8 +151,16 @@ def test_select_and_fit_writes_models_and_the_chosen_values(tiny_folds) -> None:
             rows = scores.filter(pl.col("setting") == key)
             assert [float(v) for v in rows["value"]] == TINY_SELECTION[key]
             assert float(rows["value"][int(np.argmax(rows["result"].to_numpy()))]) == chosen[key], key
+        # a setting chosen after others names them; the first ones chosen are given nothing
+        assert set(k_rows["given"].fill_null("")) == {""}
+        assert set(scores.filter(pl.col("setting") == "paper_commit")["given"]) == {f"eps {chosen['eps']}"}
+        for cal_value in ("none", "participant"):
+            c_rows = scores.filter((pl.col("setting") == "transfer_C")
+                                   & (pl.col("given") == f"transfer_calibration {cal_value}"))
+            assert c_rows.height == len(TINY_SELECTION["transfer_C"]), cal_value
         cal = scores.filter(pl.col("setting") == "transfer_calibration")
         assert cal["value"].to_list() == ["none", "participant"]
+        assert np.isfinite(cal["result"].to_numpy()).all()  # each calibration is scored, even with one C
         assert cal["value"][int(np.argmax(cal["result"].to_numpy()))] == chosen["transfer_calibration"]
         # the models: one per label, fitted on the fold's trials only, with the chosen K and objective
         for label in LABELS:
@@ -175,7 +208,7 @@ def test_a_single_training_participant_sets_the_grids_first_values(tiny_folds, t
     fold_data(fold, kinematics_tables(res, ("p03",), "steps"), kinematics_tables(res, ("p03",), "stream"),
               d / "train.parquet", d / "train_stream.parquet")
     chosen = select_and_fit(fold, d / "train.parquet", d / "train_stream.parquet", tiny_folds["cfg"], d)
-    assert chosen["selected_by"] == "the grids' first values (a single training participant)"
+    assert chosen["selected_by"] == "the grids' first values (fewer than two participants to hold out)"
     for key in SETTINGS:
         assert chosen[key] == TINY_SELECTION[key][0], key
     # nothing to hold out: no inner score

@@ -18,6 +18,8 @@ from pathlib import Path
 import polars as pl
 import pytest
 
+from carefulness.pipeline.classify import CLASSIFIERS
+
 from _workflow import (  # noqa: F401 - workflow_runs is a fixture
     COHORT,
     KEYS,
@@ -52,7 +54,8 @@ def key_of(rel: str) -> tuple[str, ...]:
 def test_rejected_lists_the_bad_files_with_reasons(wf) -> None:
     rows = list(csv.DictReader((wf["a"] / "ingest" / "rejected.tsv").open(encoding="utf-8"), delimiter="\t"))
     want = {r["path"]: r["reject"] for r in truth() if r["reject"]}
-    assert len(want) == 3  # p01: truncated; p03: single row, too short
+    # p01: truncated; p03: near-static, damaged (frozen then a jump back), too short, a single row
+    assert len(want) == 5
     got = {r["source"]: r for r in rows}
     assert len(got) == len(rows)  # each file once
     assert set(got) == set(want)
@@ -79,7 +82,7 @@ def test_trials_are_the_accepted_files(wf) -> None:
 
 def test_models_fitted_on_the_split(wf) -> None:
     for label in ("not_careful", "careful"):
-        doc = json.loads((wf["a"] / "models" / f"{label}.json").read_text(encoding="utf-8"))
+        doc = json.loads((wf["a"] / "folds" / "paper" / "models" / f"{label}.json").read_text(encoding="utf-8"))
         text = json.dumps(doc)
         # provenance: only p01 red-cup trials of this label trained the model
         keys = re.findall(r'"(p\d\d/[^/"]+/(?:empty|full)/[^/"]+)"', text)
@@ -98,10 +101,19 @@ def test_report_files_exist(wf) -> None:
             assert (report / "figures" / f"{stem}.{ext}").stat().st_size > 1000, f"{stem}.{ext}"
     md = (report / "confusion.md").read_text(encoding="utf-8")
     assert "SYNTHETIC" in md  # made from the synthetic cohort, and it says so
-    pred = pl.read_csv(report / "predictions.csv")
+    pred = pl.read_csv(report / "predictions.csv", schema_overrides={"trial": pl.String})
     summary = pl.read_parquet(wf["a"] / "trial_summary.parquet")
-    assert pred.height == 3 * summary.height  # every trial, three classifiers
-    assert set(pred["split"]) == {"train", "test", "pick-place"}
+    # every trial once per fold kind (the paper's split, leave-one-participant-out), mode and classifier
+    assert set(pred["fold"]) == {"paper", "lopo"} and set(pred["mode"]) == {"causal", "offline"}
+    assert set(pred["classifier"]) == set(CLASSIFIERS)
+    per = pred.group_by("fold", "mode", "classifier").agg(pl.len(), pl.struct(KEYS).n_unique().alias("trials"))
+    assert per.height == 2 * 2 * len(CLASSIFIERS)
+    assert (per["len"] == summary.height).all() and (per["trials"] == summary.height).all()
+    paper = pred.filter(pl.col("fold") == "paper")
+    assert set(paper["split"]) == {"train", "test", "pick-place"}
+    lopo = pred.filter(pl.col("fold") == "lopo")
+    assert set(lopo["split"]) == {"lopo", "pick-place"}
+    assert set(lopo.filter(pl.col("split") == "pick-place")["participant"]) == {"p07"}
     assert set(pred.filter(pl.col("split") == "train")["participant"]) == {"p01"}
     assert set(pred.filter(pl.col("split") == "train")["object"]) == {"red-cup"}
 

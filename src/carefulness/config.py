@@ -41,9 +41,7 @@ def load(config: str | Path | None = None, settings: str | None = None) -> dict[
         return out
     path = Path(config) if config is not None else DEFAULT_CONFIG
     if not path.is_file():
-        raise ConfigError(
-            f"config file {path} not found; run from the repository root or pass --config FILE"
-        )
+        raise ConfigError("no such config file; run from the repository root or pass --config FILE", path=path)
     import yaml
 
     with path.open(encoding="utf-8") as fh:

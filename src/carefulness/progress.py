@@ -15,7 +15,7 @@ from contextlib import AbstractContextManager
 from types import TracebackType
 from typing import TextIO, TypeVar
 
-__all__ = ["Progress", "progress", "track"]
+__all__ = ["Progress", "progress", "track", "warn"]
 
 T = TypeVar("T")
 
@@ -83,3 +83,8 @@ def track(items: Iterable[T], label: str, total: int | None = None, *, stream: T
         for item in seq:
             yield item
             p.advance()
+
+
+def warn(message: str, *, stream: TextIO | None = None) -> None:
+    """One ``warning: <message>`` line on ``stream`` (default ``sys.stderr``: a job's log)."""
+    print(f"warning: {message}", file=stream if stream is not None else sys.stderr, flush=True)

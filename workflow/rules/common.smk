@@ -101,7 +101,7 @@ def child_config_args():
 
 def rejection_notes():
     """Lines for the terminal after a successful run: how many files were rejected and where they are listed,
-    and every participant left with no usable trial (all its files rejected)."""
+    every participant left with no usable trial (all its files rejected), and every fold left untrained."""
     from carefulness.errors import CarefulnessError
     from carefulness.pipeline.manifest import read_manifest
 
@@ -122,6 +122,15 @@ def rejection_notes():
         if usable is not None and files and not usable:
             notes.append(f"warning: participant {p} has no usable trial: all {len(files)} of its files were "
                          f"rejected (each with its reason in {rejected}); it is in no model, prediction or report")
+    for f in FOLD_NAMES:
+        selection = Path(RESULTS) / "folds" / f / "selection.json"
+        try:
+            why = json.loads(selection.read_text(encoding="utf-8")).get("untrained") if selection.is_file() else None
+        except (OSError, ValueError, AttributeError):
+            why = None
+        if why:
+            notes.append(f"warning: fold {f} was not trained ({why}); its trials have no prediction from it "
+                         "(summary.md lists it)")
     if rejected.is_file():
         try:
             n_rejected = len(read_manifest(rejected))

@@ -38,7 +38,8 @@ definitions:
           - {const: final}
           - {$ref: "#/definitions/point3"}
       online_target:
-        description: the causal replay's target, known before the motion
+        description: '"participant" (the mean end point of the participant''s other trials) or a fixed [x, y, z] in metres'
+
         oneOf:
           - {const: participant}
           - {$ref: "#/definitions/point3"}

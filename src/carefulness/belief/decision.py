@@ -53,7 +53,8 @@ def commit(p_careful: ArrayLike, threshold: float, lengths: ArrayLike | None = N
     lens = np.full(n, tmax, np.int64) if lengths is None else np.asarray(lengths, np.int64)
     valid = np.arange(tmax)[None, :] < lens[:, None]
     conf = np.where(valid, np.maximum(p, 1.0 - p), -np.inf)
-    hit = np.nan_to_num(conf, nan=-np.inf) >= threshold - 1e-12
+    # a tie (p = 0.5) has no leading label: it never commits, whatever the threshold
+    hit = (np.nan_to_num(conf, nan=-np.inf) >= threshold - 1e-12) & (p != 0.5)
     any_hit = hit.any(axis=1)
     first = np.argmax(hit, axis=1)
     rows = np.arange(n)

@@ -55,7 +55,7 @@ class SequentialLLRClassifier:
 
     Args:
         models: (not_careful, careful) models (label order).
-        threshold: on ``|LLR|`` (config ``classifier.llr_threshold``; 4.6 =
+        threshold: on ``|LLR|`` (``log(c / (1 - c))`` of the selected ``selection.llr_commit`` c; 4.6 =
             log 99, i.e. P >= 0.99).
         prior: prior P(careful).
         dt: step [s], for decision times when trials carry no timestamps.

@@ -62,7 +62,7 @@ class PaperClassifier:
 
     Args:
         models: one :class:`DSModel` per label, in ``labels`` order.
-        eps: adaptation rate ``eps`` [s/m^2] (config ``classifier.eps``).
+        eps: adaptation rate ``eps`` [s/m^2] (selected per fold from the config grid ``selection.eps``).
         dt: step [s] (config ``classifier.dt``).
         labels: label names, default ``("not_careful", "careful")``.
         b0: initial beliefs, default uniform.

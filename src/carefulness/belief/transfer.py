@@ -14,7 +14,9 @@ travel, current speed), with an explicit calibration protocol:
   over the standard deviation of the same feature at step ``k`` of the
   participant's other trials (each held at its last value once it ended).
   A robot can watch a few handovers of a new person before it must decide;
-  no label of that person is used.
+  no label of that person is used. In the workflow "other" means every other
+  trial of the participant, recorded before or after this one (the recordings
+  carry no order); a deployed robot would use the handovers it has seen so far.
 
 Training rows are every training trial's prefixes at ``step_s`` spacing
 (each with its trial's label), standardised the same way within each

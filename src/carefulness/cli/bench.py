@@ -43,14 +43,15 @@ def _done(payload: dict[str, Any], out: Path) -> None:
     echo(f"{out}")
 
 
-def _load_models(folder: Optional[Path]) -> Optional[list[Any]]:
-    """The fitted (not_careful, careful) models from a folder, or None."""
-    if folder is None:
-        return None
-    from carefulness.io.modelfile import load_model
-    from carefulness.trial import LABELS
+def _fold(folder: Optional[Path]) -> tuple[Optional[list[Any]], Any]:
+    """A fold folder's fitted (not_careful, careful) models and selected settings (its ``selection.json``),
+    checked as a replay checks them; without a fold: no models (the bench's built-in ones) and the defaults."""
+    from carefulness.pipeline.replay import Hyperparameters, load_fold
 
-    return [load_model(folder / f"{label}.json") for label in LABELS]
+    if folder is None:
+        return None, Hyperparameters()
+    ff = load_fold(folder)
+    return ff.models, ff.hyperparameters
 
 
 @app.command("ingest")
@@ -97,25 +98,28 @@ def controller(
 @app.command("classifier")
 def classifier(
     json_out: JsonOpt,
-    models: Annotated[Optional[Path], typer.Option(
-        help="The folder holding fitted model files (results/models); default: built-in 1-D models.")] = None,
+    fold: Annotated[Optional[Path], typer.Option(
+        help="A fold folder (results/folds/paper): its models and selected settings; default: built-in 1-D models.")] = None,
     config: ConfigOpt = None,
 ) -> None:
     """Streaming step latency (us) and batch replay throughput (trial-steps/s) of the classifiers."""
+    import math
+
     from carefulness.bench.classifier import run
     from carefulness.config import get
 
     cfg = load_config(config, None)
-    kw = dict(eps=float(get(cfg, "classifier.eps")), dt=float(get(cfg, "classifier.dt")),
-              llr_threshold=float(get(cfg, "classifier.llr_threshold")))
-    _done(run(models=_load_models(models), **kw), json_out)
+    models, hp = _fold(fold)
+    kw = dict(eps=hp.eps, dt=float(get(cfg, "classifier.dt")),
+              llr_threshold=math.log(hp.llr_commit / (1.0 - hp.llr_commit)))
+    _done(run(models=models, **kw), json_out)
 
 
 @app.command("replay")
 def replay(
     json_out: JsonOpt,
-    models: Annotated[Optional[Path], typer.Option(
-        help="The folder holding fitted model files (default: built-in 1-D models).")] = None,
+    fold: Annotated[Optional[Path], typer.Option(
+        help="A fold folder (results/folds/paper): its models and selected settings; default: built-in 1-D models.")] = None,
     trials: Annotated[Optional[Path], typer.Option(help="A per-step table to draw real trials from (results/trials.parquet).")] = None,
     n_trials: Annotated[int, typer.Option(help="Trials timed (the median is reported).")] = 6,
     config: ConfigOpt = None,
@@ -125,5 +129,6 @@ def replay(
     from carefulness.config import get
 
     cfg = load_config(config, None)
-    _done(run(models=_load_models(models), trials=trials, n_trials=n_trials, eps=float(get(cfg, "classifier.eps")),
+    models, hp = _fold(fold)
+    _done(run(models=models, trials=trials, n_trials=n_trials, eps=hp.eps,
               dt=float(get(cfg, "classifier.dt"))), json_out)

@@ -43,10 +43,13 @@ __all__ = [
     "model_to_dict",
     "read_provenance",
     "save_model",
+    "save_untrained",
 ]
 
 FORMAT = "carefulness.seds"
 VERSION = 1
+#: The file a fold writes in place of a model it could not fit (it says why; reading it as a model fails).
+UNTRAINED_FORMAT = "carefulness.untrained"
 
 #: File key of each fitted SEDS attribute (``fit_stats`` entries by their own key).
 _MIXTURE_KEYS = {
@@ -124,6 +127,13 @@ def save_model(model: SEDS, path: str | Path, *, provenance: dict[str, Any]) -> 
     write_text(path, dumps_model(model, provenance=provenance))
 
 
+def save_untrained(path: str | Path, reason: str, *, provenance: dict[str, Any]) -> None:
+    """Write, in place of a model, a file that says why none was fitted (reading it as a model raises
+    :class:`~carefulness.errors.ModelFileError` with ``reason``)."""
+    doc = {"format": UNTRAINED_FORMAT, "version": VERSION, "reason": reason, "provenance": _plain(provenance)}
+    write_text(path, json.dumps(doc, sort_keys=True, indent=2, allow_nan=False) + "\n")
+
+
 def _parse(text: str, path: str | Path | None) -> dict[str, Any]:
     """The JSON document of a model file, its format and version checked."""
     try:
@@ -132,6 +142,8 @@ def _parse(text: str, path: str | Path | None) -> dict[str, Any]:
         raise ModelFileError(f"not valid JSON ({exc.msg}, column {exc.colno})", path=path, line=exc.lineno) from None
     if not isinstance(doc, dict):
         raise ModelFileError(f"not a {FORMAT} file (the JSON is a {type(doc).__name__}, not an object)", path=path)
+    if doc.get("format") == UNTRAINED_FORMAT:
+        raise ModelFileError(f"no model: its fold was not trained ({doc.get('reason', 'no reason given')})", path=path)
     if doc.get("format") != FORMAT:
         raise ModelFileError(f"not a {FORMAT} file (format={doc.get('format')!r})", path=path)
     if doc.get("version") != VERSION:

@@ -35,8 +35,8 @@ from carefulness.config import get
 from carefulness.ds import SEDS
 from carefulness.errors import StageError
 from carefulness.io import atomic
-from carefulness.io.modelfile import save_model
-from carefulness.io.tables import concat_parquet, read_parquet, write_csv, write_parquet
+from carefulness.io.modelfile import save_model, save_untrained
+from carefulness.io.tables import concat_parquet, empty_frame, read_parquet, write_csv, write_parquet
 from carefulness.pipeline.classify import (
     ClassifierOutput,
     Hyperparameters,
@@ -46,9 +46,9 @@ from carefulness.pipeline.classify import (
     output_of,
     run_classifiers,
 )
-from carefulness.progress import progress
+from carefulness.progress import progress, warn
 from carefulness.schema import STREAM, TRIAL_KEY, TRIALS, names
-from carefulness.split import Fold
+from carefulness.split import PAPER_FOLD, Fold
 from carefulness.trial import LABELS
 
 __all__ = ["fit_sedss", "fold_data", "select_and_fit"]
@@ -70,6 +70,27 @@ def _fold_filter(df: pl.DataFrame, fold: Fold) -> pl.DataFrame:
     return df.filter(sel)
 
 
+#: ``selection.csv``: every inner score of a fold's selection (the setting's value given the ones chosen before).
+SELECTION_SCORES = {"fold": pl.String, "setting": pl.String, "value": pl.String, "given": pl.String,
+                    "score": pl.String, "result": pl.Float64}
+
+
+def missing_labels(steps: pl.DataFrame) -> list[str]:
+    """The labels (LABELS order) without a trial in the offline steps ``steps``."""
+    have = set(steps["label"].unique().to_list()) if steps.height else set()
+    return [label for label in LABELS if label not in have]
+
+
+def untrainable(fold: Fold, steps: pl.DataFrame) -> str | None:
+    """Why the fold's training trials ``steps`` cannot train its models (a label without a trial), or None."""
+    missing = missing_labels(steps)
+    if not missing:
+        return None
+    return (f"no training trial with label {', '.join(repr(m) for m in missing)} among participants "
+            f"{', '.join(fold.participants) or '(none)'}"
+            + (f" and objects {', '.join(fold.objects)}" if fold.objects else ""))
+
+
 def fold_data(fold: Fold, steps: list[Path], streams: list[Path], out_steps: Path, out_stream: Path) -> int:
     """The fold's training trials: offline steps and causal streams of its participants' labelled trials.
 
@@ -77,21 +98,26 @@ def fold_data(fold: Fold, steps: list[Path], streams: list[Path], out_steps: Pat
     job that uses it) untouched when another participant is added. Returns
     the number of training trials.
 
+    A leave-one-participant-out fold may lack a label (its other participants'
+    files all rejected): its tables are written as they are and the fit stage
+    marks it untrained, so the rest of the workflow runs.
+
     Raises:
-        StageError: no training trial of a label.
+        StageError: the paper's fold has no training trial of a label.
     """
-    st = concat_parquet(steps, required=names(TRIALS))
-    sm = concat_parquet(streams, required=names(STREAM))
+    st = concat_parquet(steps, empty=empty_frame(TRIALS), required=names(TRIALS))
+    sm = concat_parquet(streams, empty=empty_frame(STREAM), required=names(STREAM))
     st = _fold_filter(st, fold) if st.height else st
     sm = _fold_filter(sm, fold) if sm.height else sm
-    for label in LABELS:
-        if st.height == 0 or st.filter(pl.col("label") == label).height == 0:
-            raise StageError(f"fold {fold.name}: no training trial with label {label!r} among participants "
-                             f"{', '.join(fold.participants) or '(none)'}"
-                             + (f" and objects {', '.join(fold.objects)}" if fold.objects else ""))
+    why = untrainable(fold, st)
+    if why is not None:
+        if fold.name == PAPER_FOLD:
+            raise StageError(f"fold {fold.name}: {why} (their files rejected? results/ingest/rejected.tsv "
+                             "lists each with its reason)")
+        warn(f"fold {fold.name} cannot be trained ({why}); the fit stage marks it untrained")
     write_parquet(st, out_steps)
     write_parquet(sm, out_stream)
-    return st.select(*TRIAL_KEY).unique().height
+    return st.select(*TRIAL_KEY).unique().height if st.height else 0
 
 
 def fit_sedss(train: pl.DataFrame, n_components: int, objective: str, seed: int, subsample: int) -> list[SEDS]:
@@ -144,7 +170,14 @@ def select_and_fit(
     sub = int(get(cfg, "models.subsample"))
     dt = float(get(cfg, "classifier.dt"))
     ct = float(get(cfg, "classifier.llr_correlation_time_s"))
-    people = sorted(steps["participant"].unique().to_list())
+    why = untrainable(fold, steps)
+    if why is not None:
+        return _write_untrained(fold, why, out_dir)
+    # the inner folds: each training participant held out in turn, where the others still have both labels
+    everyone = sorted(steps["participant"].unique().to_list())
+    people = [h for h in everyone if not missing_labels(steps.filter(pl.col("participant") != h))]
+    if len(people) < 2:
+        people = []
     rows: list[dict[str, Any]] = []
     grid_sedss = list(itertools.product(_grid(cfg, "objective"), _grid(cfg, "n_components")))
     # 1. SEDS objective and K: held-out conditional log-density, pooled over the inner folds
@@ -152,26 +185,26 @@ def select_and_fit(
     with progress(f"select {fold.name}", len(grid_sedss) * max(1, len(people))) as bar:
         for objective, k in grid_sedss:
             tot, n = 0.0, 0
-            for h in people if len(people) > 1 else []:
+            for h in people:
                 ms = fit_sedss(steps.filter(pl.col("participant") != h), int(k), objective, seed, sub)
                 inner_models[(objective, int(k), h)] = ms
                 a, b = _heldout_logdensity(ms, steps.filter(pl.col("participant") == h))
                 tot, n = tot + a, n + b
                 bar.advance(f"{objective} K={k} without {h}")
             rows.append({"fold": fold.name, "setting": "objective, n_components", "value": f"{objective}, {k}",
-                         "score": "heldout_mean_cond_logdensity", "result": tot / n if n else math.nan})
+                         "given": "", "score": "heldout_mean_cond_logdensity", "result": tot / n if n else math.nan})
     scored = [r for r in rows if np.isfinite(r["result"])]
     if scored:
         best = max(scored, key=lambda r: r["result"])  # ties: the first (grid order)
         objective, k = best["value"].split(", ")[0], int(best["value"].split(", ")[1])
-    else:  # a single training participant: nothing to hold out
+    else:  # fewer than two participants to hold out: nothing to choose on
         objective, k = str(_grid(cfg, "objective")[0]), int(_grid(cfg, "n_components")[0])
     first = {key: _grid(cfg, key)[0] for key in ("eps", "paper_commit", "llr_commit", "baseline_C", "baseline_commit",
                                                   "transfer_C", "transfer_calibration", "transfer_commit")}
     hp = Hyperparameters(n_components=k, **first)  # kept only without inner folds (a single participant)
     # 2. classifier settings: the inner folds' causal predictions with the chosen models
     inner = []
-    for h in people if len(people) > 1 else []:
+    for h in people:
         tr = inputs_from(stream.filter(pl.col("participant") != h), "causal")
         te = inputs_from(stream.filter(pl.col("participant") == h), "causal")
         if te:
@@ -187,9 +220,13 @@ def select_and_fit(
     def cat(outs: list[Any], field_: str) -> np.ndarray:
         return np.concatenate([getattr(o, field_) for o in outs])
 
-    def choose(which: str, key: str, values: list[Any], score: int, fixed: dict[str, Any]) -> Any:
+    def choose(which: str, key: str, values: list[Any], score: int, fixed: dict[str, Any],
+               scored: bool = False) -> Any:
         """The value of ``key`` (among ``values``) with the best pooled inner score; the classifier is run once
-        per value, or once in all when ``key`` is its commitment threshold (decisions are re-derived)."""
+        per value, or once in all when ``key`` is its commitment threshold (decisions are re-derived).
+        ``scored``: run a grid of one value too (another setting is chosen on its score)."""
+        if len(values) == 1 and not scored:  # a grid of one value is a setting, not a choice: nothing to run
+            return values[0]
         results = []
         base = pooled(which, **fixed) if key.endswith("_commit") else None
         for v in values:
@@ -203,6 +240,7 @@ def select_and_fit(
             s_ = _scores(o, truth)[score]
             results.append((v, s_))
             rows.append({"fold": fold.name, "setting": key, "value": str(v),
+                         "given": ", ".join(f"{k} {fv}" for k, fv in fixed.items()),
                          "score": ("balanced_accuracy_at_end", "balanced_decided_and_right")[score], "result": s_})
         return max(results, key=lambda r: r[1])[0] if results else values[0]
 
@@ -218,12 +256,15 @@ def select_and_fit(
                                      {"baseline_C": baseline_C})
             bar.advance(f"baseline: C {baseline_C}, commit {baseline_commit}")
             best_tc, best_s = None, -1.0
-            for cal in _grid(cfg, "transfer_calibration"):
-                c = choose("transfer", "transfer_C", _grid(cfg, "transfer_C"), 0, {"transfer_calibration": cal})
-                s = next(r["result"] for r in reversed(rows) if r["setting"] == "transfer_C" and r["value"] == str(c))
+            calibrations = _grid(cfg, "transfer_calibration")
+            for cal in calibrations:
+                c = choose("transfer", "transfer_C", _grid(cfg, "transfer_C"), 0, {"transfer_calibration": cal},
+                           scored=len(calibrations) > 1)
+                s = next((r["result"] for r in reversed(rows) if r["setting"] == "transfer_C"
+                          and r["value"] == str(c)), math.nan)
                 rows.append({"fold": fold.name, "setting": "transfer_calibration", "value": str(cal),
-                             "score": "balanced_accuracy_at_end", "result": s})
-                if s > best_s + 1e-12:
+                             "given": f"transfer_C {c}", "score": "balanced_accuracy_at_end", "result": s})
+                if best_tc is None or s > best_s + 1e-12:  # a grid of one calibration: it holds unscored
                     best_tc, best_s = (c, cal), s
             bar.advance(f"transfer: C {best_tc[0]}, calibration {best_tc[1]}")
             transfer_commit = choose("transfer", "transfer_commit", _grid(cfg, "transfer_commit"), 1,
@@ -249,7 +290,7 @@ def select_and_fit(
     chosen = {"fold": fold.name, "participants": list(fold.participants),
               "objects": None if fold.objects is None else list(fold.objects), "objective": objective,
               "selected_by": "leave-one-participant-out over the fold's training participants"
-                             if len(people) > 1 else "the grids' first values (a single training participant)",
+                             if people else "the grids' first values (fewer than two participants to hold out)",
               # a setting whose grid holds a single value is set by the config, not chosen
               "set_not_chosen": sorted(k for k in ("objective", "n_components", "eps", "paper_commit", "llr_commit",
                                                    "baseline_C", "baseline_commit", "transfer_C",
@@ -257,7 +298,19 @@ def select_and_fit(
                                        if len(_grid(cfg, k)) == 1),
               **hp.as_dict()}
     atomic.write_text(out_dir / "selection.json", json.dumps(chosen, indent=2, sort_keys=True) + "\n")
-    write_csv(pl.DataFrame(rows, schema={"fold": pl.String, "setting": pl.String, "value": pl.String,
-                                         "score": pl.String, "result": pl.Float64}),
+    write_csv(pl.DataFrame(rows, schema=SELECTION_SCORES),
+              out_dir / "selection.csv", float_precision=4)
+    return chosen
+
+
+def _write_untrained(fold: Fold, why: str, out_dir: Path) -> dict[str, Any]:
+    """An untrained fold's files: a file per model saying why, ``selection.json`` with ``untrained``, no scores."""
+    prov = {"fold": fold.name, "participants": list(fold.participants),
+            "objects": None if fold.objects is None else list(fold.objects)}
+    for label in LABELS:
+        save_untrained(out_dir / "models" / f"{label}.json", why, provenance={"label": label, **prov})
+    chosen = {**prov, "untrained": why}
+    atomic.write_text(out_dir / "selection.json", json.dumps(chosen, indent=2, sort_keys=True) + "\n")
+    write_csv(pl.DataFrame(schema=SELECTION_SCORES),
               out_dir / "selection.csv", float_precision=4)
     return chosen

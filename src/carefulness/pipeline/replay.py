@@ -42,6 +42,7 @@ from carefulness.pipeline.classify import (
     inputs_from,
     run_classifiers,
 )
+from carefulness.progress import warn
 from carefulness.schema import ANTICIPATION, PREDICTIONS, STREAM, TRIAL_KEY, TRIALS, names
 from carefulness.split import PAPER_FOLD, split_of
 from carefulness.trial import LABELS
@@ -64,12 +65,27 @@ class FoldFiles:
     def models(self) -> list[Any]:
         return [load_model(self.folder / "models" / f"{label}.json") for label in LABELS]
 
-    @property
-    def hyperparameters(self) -> Hyperparameters:
+    def _selection(self) -> dict[str, Any]:
         path = self.folder / "selection.json"
         if not path.is_file():
             raise StageError("no such selection file (the models stage writes it)", path=path)
-        return Hyperparameters.from_dict(json.loads(path.read_text(encoding="utf-8")))
+        try:
+            doc = json.loads(path.read_text(encoding="utf-8"))
+        except json.JSONDecodeError as exc:
+            raise StageError(f"not valid JSON ({exc.msg})", path=path, line=exc.lineno) from None
+        if not isinstance(doc, dict):
+            raise StageError("not a selection file (the JSON is not an object)", path=path)
+        return doc
+
+    @property
+    def untrained(self) -> str | None:
+        """Why the fit stage could not train this fold (its ``selection.json`` says so), or None."""
+        why = self._selection().get("untrained")
+        return None if why is None else str(why)
+
+    @property
+    def hyperparameters(self) -> Hyperparameters:
+        return Hyperparameters.from_dict(self._selection())
 
     def training(self, mode: str) -> list[TrialInput]:
         if mode == "causal":
@@ -78,11 +94,16 @@ class FoldFiles:
 
 
 def load_fold(folder: Path) -> FoldFiles:
-    """A fold's folder, checked to exist."""
+    """A fold's folder, checked to hold what a replay reads (models, selected settings, training tables)."""
     folder = Path(folder)
     if not folder.is_dir():
         raise StageError("no such fold folder (the models stage writes results/folds/<fold>)", path=folder)
-    return FoldFiles(folder)
+    ff = FoldFiles(folder)
+    if (folder / "selection.json").is_file() and ff.untrained is not None:
+        return ff  # a fold the fit stage could not train: replays skip it, saying why
+    ff.models  # noqa: B018 - raises ModelFileError, naming the file, when a model is missing or unreadable
+    ff.hyperparameters  # noqa: B018 - raises, naming the file, when the selection is missing
+    return ff
 
 
 def _label_name(i: int) -> str | None:
@@ -188,15 +209,15 @@ def replay_participant(
     if offline.height:
         require_columns(offline, steps, names(TRIALS))
         require_columns(causal, stream, names(STREAM))
+    if not folds:
+        raise StageError("no fold to replay with (the paper's fold at least)")
+    fold_files = [load_fold(f) for f in folds]
     found = set(offline.select(*TRIAL_KEY).unique().iter_rows()) if offline.height else set()
     check_trials(found, steps, manifests, "replay")
     streamed = set(causal.select(*TRIAL_KEY).unique().iter_rows()) if causal.height else set()
     if streamed != found:
         raise StageError(f"holds the streams of {len(streamed)} trials, {steps} the steps of {len(found)}; "
                          "rerun the kinematics stage", path=stream)
-    if not folds:
-        raise StageError("no fold to replay with (the paper's fold at least)")
-    fold_files = [load_fold(f) for f in folds]
     replay_dir = Path(replay_dir)
     replay_dir.mkdir(parents=True, exist_ok=True)
     if not found and manifests is not None:  # every file rejected: the robot stage may take an empty folder
@@ -212,6 +233,9 @@ def replay_participant(
     paper_split = {tuple(r[:4]): split_of(r[0], r[1], r[5], r[6], cfg) for r in meta.iter_rows()} if meta is not None else {}
     recording_outs: dict[str, ClassifierOutput] = {}
     for ff in fold_files:
+        if ff.untrained is not None:
+            warn(f"fold {ff.name} was not trained ({ff.untrained}): its trials here have no prediction from it")
+            continue
         models, hp = ff.models, ff.hyperparameters
         split = paper_split if ff.name == PAPER_FOLD else {
             k: ("unlabelled" if v == "unlabelled" else "pick-place" if v == "pick-place" else "lopo")

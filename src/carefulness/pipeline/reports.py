@@ -29,6 +29,7 @@ from carefulness.io.tables import (
     write_csv,
     write_text,
 )
+from carefulness.pipeline.models import SELECTION_SCORES
 from carefulness.report import summary as summary_text
 from carefulness.report import scores, tables
 from carefulness.report.reality import reality_markdown, reality_table
@@ -114,10 +115,13 @@ def classifier_report(
     write_csv(scores.by_group(pred, "participant"), out_dir / "by_participant.csv")
     write_csv(scores.by_group(pred, "object"), out_dir / "by_object.csv")
     chosen = [json.loads((Path(f) / "selection.json").read_text(encoding="utf-8")) for f in sorted(folds)]
-    write_csv(pl.DataFrame([{k: (", ".join(v) if isinstance(v, list) else v) for k, v in c.items()} for c in chosen]),
+    columns = list(dict.fromkeys(k for c in chosen for k in c))  # an untrained fold has only a few, and 'untrained'
+    write_csv(pl.DataFrame([{k: (", ".join(v) if isinstance(v, list) else v) for k, v in
+                             ((k, c.get(k)) for k in columns)} for c in chosen]),
               out_dir / "hyperparameters.csv")
-    write_csv(concat_parquet([], empty=pl.DataFrame()) if not folds else
-              pl.concat([read_csv(Path(f) / "selection.csv") for f in sorted(folds)], how="vertical"),
+    inner = [t for t in (read_csv(Path(f) / "selection.csv", schema_overrides=SELECTION_SCORES)
+                         for f in sorted(folds)) if t.height]
+    write_csv(pl.concat(inner, how="vertical") if inner else pl.DataFrame(schema=SELECTION_SCORES),
               out_dir / "selection.csv", float_precision=4)
     n_trials = pred.select(*TRIAL_KEY).unique().height if pred.height else 0
     return {"n_trials": n_trials, "synthetic": synthetic}

@@ -47,6 +47,8 @@ def bootstrap_interval(
     """95 % interval of ``stat`` by resampling participants (``groups``), then trials within each."""
     rng = np.random.default_rng(seed)
     people = np.unique(groups)
+    if people.size == 0:
+        return math.nan, math.nan
     idx_by = [np.flatnonzero(groups == g) for g in people]
     vals = []
     for _ in range(n):

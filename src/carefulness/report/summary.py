@@ -113,18 +113,27 @@ def summary_markdown(
               + ", ".join(f"`{u}`" for u in unlabelled) + ".", ""]
     L += ["## How the classifiers do on people", "", headline_block(headline, early_s, synthetic)]
     if hyperparameters.height:
+        set_not_chosen = [v for v in hyperparameters["set_not_chosen"].to_list() if v] \
+            if "set_not_chosen" in hyperparameters.columns else []
         L += ["## Settings selected inside the workflow", "",
               "Per fold, by leave-one-participant-out over the fold's training participants only "
               "(`results/folds/<fold>/selection.json`; every inner score in `report/selection.csv`). "
-              + (f"Set by the config, not chosen (a grid of one value): {hyperparameters['set_not_chosen'][0]}."
-                 if "set_not_chosen" in hyperparameters.columns and hyperparameters["set_not_chosen"][0] else ""), "",
+              + (f"Set by the config, not chosen (a grid of one value): {set_not_chosen[0]}."
+                 if set_not_chosen else ""), "",
               "| fold | objective | K | eps | paper commit | LLR commit | baseline C | baseline commit | "
               "transfer C | calibration | transfer commit |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+        untrained = hyperparameters.filter(pl.col("untrained").is_not_null()) \
+            if "untrained" in hyperparameters.columns else hyperparameters.clear()
         for r in hyperparameters.iter_rows(named=True):
+            if r.get("untrained") is not None:
+                continue
             L.append(f"| {r['fold']} | {r['objective']} | {r['n_components']} | {r['eps']:g} | {r['paper_commit']:g} | "
                      f"{r['llr_commit']:g} | {r['baseline_C']:g} | {r['baseline_commit']:g} | {r['transfer_C']:g} | "
                      f"{r['transfer_calibration']} | {r['transfer_commit']:g} |")
         L.append("")
+        if untrained.height:
+            L += ["Folds not trained (their trials have no prediction from them; the scores leave them out): "
+                  + "; ".join(f"`{r['fold']}`: {r['untrained']}" for r in untrained.iter_rows(named=True)) + ".", ""]
     L += ["## Fig. 2: duration and peak speed (handovers, all objects)", "",
           f"Paper: {PAPER['fig2']}.", "",
           "| measure | not careful: mean ± s.d. (n) | careful: mean ± s.d. (n) | Welch p |", "|---|---|---|---|"]
