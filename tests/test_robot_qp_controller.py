@@ -2,9 +2,12 @@
 
 import numpy as np
 import pytest
+from proxsuite import proxqp
 
 from _robot_sim import make_sim
-from carefulness.robot.qp.controller import QPController, TaskTarget
+from carefulness.robot.qp.controller import UNCONSTRAINED, QPController, TaskTarget
+from carefulness.robot.qp.limits import acceleration_bounds
+from carefulness.robot.qp.tasks import task_acceleration, torque_hessian
 from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
 from carefulness.robot.scene import GRASP_ROT
 from carefulness.robot.trajectory import point_to_point
@@ -82,3 +85,82 @@ def test_mode_switch_and_posture_are_settable(sim):
     np.testing.assert_array_equal(ctrl.q_posture, sim.q + 0.1)
     with pytest.raises(ValueError, match="posture"):
         ctrl.set_posture(np.full(7, np.nan))
+
+
+def _paper_qp(ctrl: QPController, q, qd, target: TaskTarget, hold: bool) -> np.ndarray:
+    """The paper's QP over X = [qdd, tau] (equations of motion as equalities), from the reference formulas,
+    solved by ProxSuite to 1e-10: the oracle for the controller's 7-variable QP."""
+    mode, dyn = ctrl.params, ctrl.dyn
+    t = dyn.terms(q, qd)
+    xdd = task_acceleration(mode, t, target, hold)
+    W = np.array([mode.w_pos] * 3 + ([mode.w_rot] * 3 if hold else [mode.w_rot_free] * 3))
+    if not hold:
+        xdd[3:] = -mode.kd_rot_free * t.vel[3:]
+    r = t.Jdqd - xdd
+    qdd_post = mode.kp_posture * (ctrl.q_posture - q) - mode.kd("posture") * qd
+    H = np.zeros((14, 14))
+    H[:7, :7] = 2 * t.J.T @ np.diag(W) @ t.J + 2 * mode.w_posture * np.eye(7)
+    H[7:, 7:] = torque_hessian(mode)
+    g = np.concatenate([2 * t.J.T @ (W * r) - 2 * mode.w_posture * qdd_post, np.zeros(7)])
+    A = np.hstack([t.M, -np.eye(7)])
+    b = -(t.h + dyn.damping * qd)
+    lo, hi = acceleration_bounds(q, qd, ctrl.q_min, ctrl.q_max, ctrl.qd_max, horizon=ctrl.horizon,
+                                 vel_horizon=ctrl.vel_horizon)
+    qp = proxqp.dense.QP(14, 7, 0, True)
+    qp.settings.eps_abs, qp.settings.eps_rel, qp.settings.max_iter = 1e-10, 0.0, 100000
+    qp.init(H, g, A, b, None, None, None, np.concatenate([lo, -ctrl.tau_max]), np.concatenate([hi, ctrl.tau_max]))
+    qp.solve()
+    assert qp.results.info.status == proxqp.QPSolverOutput.PROXQP_SOLVED
+    return qp.results.x
+
+
+@pytest.mark.parametrize("mode", [CAREFUL, NOT_CAREFUL], ids=lambda m: m.name)
+def test_the_7_variable_qp_is_the_papers_qp(sim, mode):
+    """Torques eliminated through the equations of motion, the unconstrained shortcut and ProxSuite's
+    7-variable solve give the paper's 14-variable QP's solution, with and without active bounds."""
+    rng = np.random.default_rng(11)
+    dyn = sim.dyn
+    seen = set()
+    for k in range(40):
+        # near the joint limits and fast (bounds active), or mid-range (none active)
+        scale = (0.3, 0.97)[k % 2]
+        q = scale * rng.uniform(dyn.q_min, dyn.q_max)
+        qd = (0.3, 0.95)[k % 2] * rng.uniform(-dyn.qd_max, dyn.qd_max)
+        sim.scene.reset(sim.data, q)
+        pos, rot = sim.tool()
+        target = TaskTarget(pos=pos + rng.uniform(-0.05, 0.05, 3), vel=rng.uniform(-0.3, 0.3, 3), rot=rot,
+                            orientation_required=bool(k % 3 == 0))
+        hold = mode.hold_orientation or target.orientation_required
+        ref = _paper_qp(QPController(dyn, mode, q_posture=q + 0.1), q, qd, target, hold)
+        for first in (True, False):
+            ctrl = QPController(dyn, mode, q_posture=q + 0.1, unconstrained_first=first, eps_abs=1e-9)
+            out = ctrl.step(q, qd, target)
+            assert not out.fallback
+            seen.add(out.status)
+            np.testing.assert_allclose(out.qdd, ref[:7], atol=1e-5 * max(1.0, np.abs(ref[:7]).max()))
+            np.testing.assert_allclose(out.tau, np.clip(ref[7:], -dyn.tau_max, dyn.tau_max), atol=1e-4)
+            assert np.all(np.abs(out.tau) <= dyn.tau_max)
+    assert seen == {UNCONSTRAINED, "PROXQP_SOLVED"}  # both paths were exercised
+
+
+def test_unconstrained_steps_skip_proxsuite_and_active_bounds_use_it(sim):
+    q = np.array([0.2, 0.4, -0.2, -1.2, 0.3, 0.8, 0.1])  # mid-range, at rest, holding its pose: no bound active
+    sim.scene.reset(sim.data, q)
+    pos, rot = sim.tool()
+    ctrl = QPController(sim.dyn, CAREFUL, q_posture=q)
+    out = ctrl.step(q, np.zeros(7), TaskTarget(pos=pos, rot=rot))
+    assert out.status == UNCONSTRAINED and out.iterations == 0
+    assert (ctrl.n_unconstrained, ctrl.n_proxsuite, ctrl.n_steps) == (1, 0, 1)
+    # joint 1 at twice its speed limit: the bound that brakes it is active, ProxSuite solves the step ...
+    fast = np.zeros(7)
+    fast[0] = 2.0 * sim.dyn.qd_max[0]
+    out = ctrl.step(q, fast, TaskTarget(pos=pos, rot=rot))
+    assert out.status == "PROXQP_SOLVED" and ctrl.n_proxsuite == 1
+    assert out.qdd[0] <= (ctrl.qd_max[0] - fast[0]) / ctrl.vel_horizon + 1e-6
+    # ... and the next step too (the bound stays active), without trying the unconstrained minimiser first
+    out = ctrl.step(q, fast, TaskTarget(pos=pos, rot=rot))
+    assert out.status == "PROXQP_SOLVED" and ctrl.n_proxsuite == 2 and ctrl.n_unconstrained == 1
+    never = QPController(sim.dyn, CAREFUL, q_posture=q, unconstrained_first=False)
+    for _ in range(3):
+        assert never.step(q, np.zeros(7), TaskTarget(pos=pos, rot=rot)).status == "PROXQP_SOLVED"
+    assert never.n_proxsuite == 3 and never.n_unconstrained == 0

@@ -46,6 +46,8 @@ def test_objective_is_the_weighted_least_squares_of_the_tasks(dyn, mode, require
         obj.q[:], obj.qd[:] = q, qd
         dyn.compute(obj.q, obj.qd, vel_out=obj.ee.velocity_out)
         obj.ee.update(dyn, target)
+        c = terms.h + dyn.damping * qd  # tau = M qdd + c
+        obj.torque.update(dyn.M, c)
         H = obj.Ft @ obj.F
         g = obj.Lt @ obj.y
         # The same from the formulas: residual r = Jdot qd - xdd* (paper Eq. 7) with weights W.
@@ -59,8 +61,9 @@ def test_objective_is_the_weighted_least_squares_of_the_tasks(dyn, mode, require
         r = terms.Jdqd - xdd
         w_post = mode.w_posture
         qdd_post = mode.kp_posture * (q_post - q) - mode.kd("posture") * qd
-        H_ref = 2 * terms.J.T @ np.diag(W) @ terms.J + 2 * w_post * np.eye(7)
-        g_ref = 2 * terms.J.T @ (W * r) - 2 * w_post * qdd_post
+        # the torque term w_tau |tau|^2 with tau = M qdd + c (torque_hessian: its Hessian over tau)
+        H_ref = 2 * terms.J.T @ np.diag(W) @ terms.J + 2 * w_post * np.eye(7) + terms.M @ torque_hessian(mode) @ terms.M
+        g_ref = 2 * terms.J.T @ (W * r) - 2 * w_post * qdd_post + terms.M @ torque_hessian(mode) @ c
         np.testing.assert_allclose(H, H_ref, rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(g, g_ref, rtol=1e-9, atol=1e-9)
 

@@ -31,6 +31,9 @@ from carefulness.robot.scene import GRIPPER_PREFIX, Scene
 __all__ = ["ArmDynamics", "DynTerms", "RigidPayload", "mujoco_arm_terms", "payload_from_mujoco"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+# Looked up once (compute runs at 1 kHz).
+_all_terms, _update_frame = pin.computeAllTerms, pin.updateFramePlacement
+_frame_jacobian, _frame_acc = pin.getFrameJacobian, pin.getFrameClassicalAcceleration
 
 
 @dataclass(frozen=True)
@@ -151,6 +154,7 @@ class ArmDynamics:
         self._apply_payload()
         self.data = self.model.createData()
         self._alloc()
+        self._bind_data()
         self.damping = np.array(self.model.damping)
         self.q_min = np.array(self.model.lowerPositionLimit)
         self.q_max = np.array(self.model.upperPositionLimit)
@@ -195,12 +199,22 @@ class ArmDynamics:
         """Fresh Pinocchio data and no extra payload (a reused model then behaves as a new one)."""
         self.set_extra_payload(None)
         self.data = self.model.createData()
+        self._bind_data()
 
     # -- terms -----------------------------------------------------------------------------------
     def _alloc(self) -> None:
         """Preallocated outputs of :meth:`compute` (reused every call)."""
         self.M = np.zeros((7, 7))
         self._upper = np.triu(np.ones((7, 7), dtype=bool))
+
+    def _bind_data(self) -> None:
+        """Views of the Pinocchio data that :meth:`compute` reads (eigenpy hands out views of the data's
+        own memory, valid as long as ``self.data``): looked up once, not at every step."""
+        data = self.data
+        self._Mu = data.M
+        self.h = data.nle
+        tool = data.oMf[self.tool_frame]
+        self._tool_pos, self._tool_rot = tool.translation, tool.rotation
 
     def compute(
         self,
@@ -227,23 +241,26 @@ class ArmDynamics:
         """
         model, data = self.model, self.data
         fid = self.tool_frame if frame is None else frame
-        pin.computeAllTerms(model, data, q, qd)
-        Mu = data.M  # upper triangle only
+        # One call for M, h, the joint Jacobians and the joints' velocities and bias accelerations (cheaper
+        # than CRBA, RNEA and forward kinematics called one by one; RNEA alone leaves data.a with gravity).
+        _all_terms(model, data, q, qd)
+        Mu = self._Mu  # upper triangle only
         M = self.M if M_out is None else M_out
         np.copyto(M, Mu.T)
         np.copyto(M, Mu, where=self._upper)
-        self.h = data.nle
-        oMf = pin.updateFramePlacement(model, data, fid)
-        self.J = J = pin.getFrameJacobian(model, data, fid, _LWA)
-        # data.a holds the zero-acceleration (bias) accelerations after computeAllTerms,
-        # so the frame's classical acceleration is Jdot qd.
-        self.Jdqd = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
+        oMf = _update_frame(model, data, fid)
+        self.J = J = _frame_jacobian(model, data, fid, _LWA)
+        # data.a holds the zero-acceleration (bias) accelerations, so the frame's classical
+        # acceleration is Jdot qd.
+        self.Jdqd = _frame_acc(model, data, fid, _LWA).vector
         if vel_out is None:
             self.vel = pin.getFrameVelocity(model, data, fid, _LWA).vector
         else:
             self.vel = np.dot(J, qd, out=vel_out)
-        self.pos = oMf.translation
-        self.rot = oMf.rotation
+        if fid == self.tool_frame:
+            self.pos, self.rot = self._tool_pos, self._tool_rot
+        else:
+            self.pos, self.rot = oMf.translation, oMf.rotation
 
     def terms(self, q: np.ndarray, qd: np.ndarray, frame: int | None = None) -> DynTerms:
         """M, h, the tool frame's Jacobian, Jdot qd and pose at ``(q, qd)`` (fresh copies)."""

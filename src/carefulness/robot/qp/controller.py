@@ -1,17 +1,32 @@
 """Torque control of the arm as one dense QP per step (paper Eq. 4 to 7), solved by ProxSuite.
 
-Decision variables ``X = [qdd (7), tau (7)]`` (rad/s^2, N m); joint space of
-the 7 arm joints, task space in the world frame at the tool frame.
+Decision variables: the joint accelerations ``qdd`` (7,) [rad/s^2] of the 7
+arm joints; task space in the world frame at the tool frame. The paper's QP
+over ``X = [qdd, tau]`` has the equations of motion as equalities,
+``M(q) qdd - tau = -(h(q, qd) + D qd)`` (``h`` the bias forces, ``D`` the joint
+damping of the MJCF, which MuJoCo applies as a passive force ``-D qd`` that
+the controller adds back); they give ``tau = M qdd + c`` with ``c = h + D qd``,
+so the torques are eliminated and the same QP has 7 variables:
 
-- Equality (equations of motion): ``M(q) qdd - tau = -(h(q, qd) + D qd)``,
-  with ``h`` the bias forces and ``D`` the joint damping of the MJCF (MuJoCo
-  applies ``-D qd`` as a passive force, so the controller adds it back).
-- Box on ``tau``: the data-sheet torque limits (:class:`~carefulness.robot.qp.limits.TorqueBox`).
+- Objective: the end-effector task (paper Eq. 7), the posture task and the
+  torque regularisation ``w_tau |M qdd + c|^2`` of
+  :mod:`carefulness.robot.qp.tasks`, with the gains and weights of the handling
+  mode (:class:`~carefulness.robot.modes.ModeParams`).
 - Box on ``qdd``: joint position and speed limits turned into acceleration
   bounds for this step (:class:`~carefulness.robot.qp.limits.AccelerationBounds`).
-- Objective: the end-effector task (paper Eq. 7), the posture task and the
-  torque regularisation of :mod:`carefulness.robot.qp.tasks`, with the gains
-  and weights of the handling mode (:class:`~carefulness.robot.modes.ModeParams`).
+- Inequality ``-tau_max - c <= M qdd <= tau_max - c``: the data-sheet torque
+  limits (:class:`~carefulness.robot.qp.limits.TorqueBox`).
+
+Solving: the objective's minimiser without constraints is one Cholesky solve
+(LAPACK ``dposv``); when it satisfies every bound it *is* the QP's solution
+(the QP is convex: the unconstrained minimiser, if feasible, is optimal, with
+all multipliers zero), and the step reports ``status == "unconstrained"`` and
+0 iterations. Otherwise ProxSuite's dense solver solves the 7-variable QP,
+warm-started from its previous solution. Bounds stay active (or inactive)
+for hundreds of steps in a row, so after a step whose ProxSuite solution had
+an active constraint the next step goes to ProxSuite directly, and the
+unconstrained minimiser is tried again after one with none. Set
+``unconstrained_first=False`` to hand every step to ProxSuite.
 
 When the QP fails (status not solved, non-finite result or input) the
 controller returns a defined fallback: gravity compensation plus joint damping
@@ -30,31 +45,34 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 from proxsuite import proxqp
+from scipy.linalg.lapack import dposv
 
 from carefulness.errors import RobotModelError
 from carefulness.robot.dynamics import ArmDynamics
 from carefulness.robot.modes import CAREFUL, ModeParams
 from carefulness.robot.qp.limits import AccelerationBounds, TorqueBox
-from carefulness.robot.qp.tasks import Objective, TaskTarget, torque_hessian
+from carefulness.robot.qp.tasks import Objective, TaskTarget
 
-__all__ = ["ControlOutput", "QPController", "TaskTarget"]
+__all__ = ["UNCONSTRAINED", "ControlOutput", "QPController", "TaskTarget"]
 
 _SOLVED = proxqp.QPSolverOutput.PROXQP_SOLVED
 _SOLVED_NAME = _SOLVED.name
+#: The status of a step whose unconstrained minimiser satisfied every bound (no ProxSuite call).
+UNCONSTRAINED = "unconstrained"
 # Looked up once (the control step runs at 1 kHz; module attribute lookups add up).
 _perf = time.perf_counter
 _isfinite = math.isfinite
-_multiply, _maximum, _minimum = np.multiply, np.maximum, np.minimum
-#: Number of arm joints (and of each of the QP's variable blocks qdd, tau).
+_multiply, _maximum, _minimum, _subtract, _negative = np.multiply, np.maximum, np.minimum, np.subtract, np.negative
+#: Number of arm joints (and of the QP's variables).
 _N = 7
 
 
 @dataclass(slots=True)
 class ControlOutput:
     """One control step: ``tau`` (7,) [N m] to apply, ``qdd`` (7,) [rad/s^2] planned,
-    solver ``status`` (a proxsuite status name, or ``"invalid_input"``), ``fallback`` (True if
-    the fallback law was used), QP time ``solve_time_us`` [us], ``iterations``, and
-    ``terms_time_us`` [us] spent in Pinocchio."""
+    solver ``status`` (:data:`UNCONSTRAINED`, a proxsuite status name, or ``"invalid_input"``),
+    ``fallback`` (True if the fallback law was used), QP time ``solve_time_us`` [us],
+    ``iterations`` (ProxSuite's; 0 when unconstrained), and ``terms_time_us`` [us] spent in Pinocchio."""
 
     tau: np.ndarray
     qdd: np.ndarray
@@ -91,12 +109,15 @@ class QPController:
         ProxSuite iteration cap per solve.
     eps_abs:
         ProxSuite absolute tolerance (primal and dual residuals).
+    unconstrained_first:
+        Try the unconstrained minimiser first and call ProxSuite only when it
+        violates a bound (the same solution; see the module docstring).
 
-    Speed: one Pinocchio pass per step (:meth:`ArmDynamics.compute`), the QP
-    data (``H``, ``g``, ``A``, ``b``, box bounds) live in preallocated arrays
-    updated in place, and the ProxSuite dense QP (14 variables, 7 equalities,
-    native box constraints on all 14 variables, no general inequalities) is
-    created once and warm-started from the previous solution.
+    Speed: one Pinocchio pass per step (:meth:`ArmDynamics.compute`); the QP
+    data live in preallocated arrays updated in place (the objective as one
+    stacked factor, :class:`~carefulness.robot.qp.tasks.Objective`); the
+    ProxSuite dense QP (7 variables, native box constraints, 7 two-sided
+    inequalities) is created once and warm-started from its previous solution.
     """
 
     def __init__(
@@ -114,6 +135,7 @@ class QPController:
         vel_horizon: float = 0.01,
         max_iter: int = 200,
         eps_abs: float = 1e-6,
+        unconstrained_first: bool = True,
     ) -> None:
         self.dyn = dynamics
         self.dt = dt
@@ -126,38 +148,47 @@ class QPController:
         self.vel_horizon = vel_horizon
         self.max_iter = max_iter
         self.eps_abs = eps_abs
+        self.unconstrained_first = bool(unconstrained_first)
         self.n_fallbacks = 0
         self.n_steps = 0
+        #: Steps solved without ProxSuite (the unconstrained minimiser was feasible) and with it.
+        self.n_unconstrained = 0
+        self.n_proxsuite = 0
         self._qp: proxqp.dense.QP | None = None
         self._x: np.ndarray | None = None  # the solver's live solution vector and info (cached per QP object)
         self._info = None
-        # The QP's data, preallocated and updated in place, with named views of the blocks of X = [qdd, tau].
+        self._z_mult: np.ndarray | None = None  # its multipliers of the inequalities and the box
+        self._try_unconstrained = self.unconstrained_first
         n = _N
-        self._H = np.zeros((2 * n, 2 * n))
-        self._H_qdd, self._H_tau = self._H[:n, :n], self._H[n:, n:]
-        self._H_qdd_buf = np.zeros((n, n))
-        self._g = np.zeros(2 * n)  # the tau part stays zero
-        self._g_qdd = self._g[:n]
-        self._A = np.zeros((n, 2 * n))  # equations of motion [M, -I]
-        self._A_M = self._A[:, :n]
-        self._A[:, n:] = -np.eye(n)
-        self._b = np.zeros(n)
-        self._neg_damping = -np.asarray(dynamics.damping, float)
+        self._M = np.zeros((n, n))  # M(q), written by Pinocchio each step
+        self._H = np.zeros((n, n))
+        self._Hf = self._H.T  # the same (symmetric) matrix in Fortran order, for LAPACK in place
+        self._g = np.zeros(n)
+        self._c = np.zeros(n)  # c = h + D qd: tau = M qdd + c
+        self._damping = np.asarray(dynamics.damping, float).copy()
+        # z = [qdd, tau] of the candidate solution, and its bounds [lb_qdd, -tau_max], [ub_qdd, tau_max].
+        self._z = np.zeros(2 * n)
+        self._z_qdd, self._z_tau = self._z[:n], self._z[n:]
         self._lb = np.zeros(2 * n)
         self._ub = np.zeros(2 * n)
         self._lb_qdd, self._ub_qdd = self._lb[:n], self._ub[:n]
+        self._slack = np.zeros(4 * n)
+        self._slack_lo, self._slack_hi = self._slack[:2 * n], self._slack[2 * n:]
         self._torque_box = TorqueBox(self.tau_max)
         self._lb[n:], self._ub[n:] = self._torque_box.lower, self._torque_box.upper
+        self._tau_lo, self._tau_hi = self._torque_box.lower, self._torque_box.upper
+        self._l_tau = np.zeros(n)  # -tau_max - c
+        self._u_tau = np.zeros(n)  # tau_max - c
         self._accel_bounds = AccelerationBounds(
             self.q_min, self.q_max, self.qd_max, horizon=horizon, vel_horizon=vel_horizon
         ).update
         self._obj = obj = Objective()
-        # The objective's arrays and the task's update, looked up once for the loop.
+        # The objective's arrays and the tasks' updates, looked up once for the loop.
         self._ee_update, self._ee_vel = obj.ee.update, obj.ee.velocity_out
+        self._tau_update = obj.torque.update
         self._y, self._yq, self._yqd, self._yw = obj.y, obj.q, obj.qd, obj.w
         self._F, self._Ft, self._Lt = obj.F, obj.Ft, obj.Lt
-        self._tau_lo, self._tau_hi = self._torque_box.lower, self._torque_box.upper
-        self._ones_x = np.ones(2 * n)
+        self._ones_x = np.ones(n)
         self._ones_y = np.ones(obj.y.size)
         self.set_posture(np.zeros(n) if q_posture is None else q_posture)
         self.params = params
@@ -172,7 +203,6 @@ class QPController:
     def params(self, params: ModeParams) -> None:
         self._params = params
         self._obj.set_params(params)
-        self._H_tau[...] = torque_hessian(params)
 
     def set_mode(self, params: ModeParams) -> None:
         """Switch handling mode (gains, weights, orientation task)."""
@@ -195,7 +225,7 @@ class QPController:
         self.set_posture(q_posture)
 
     def _new_qp(self) -> proxqp.dense.QP:
-        qp = proxqp.dense.QP(2 * _N, _N, 0, True)
+        qp = proxqp.dense.QP(_N, 0, _N, True)
         # On proxsuite 0.8 the warm-start option must be set before init.
         qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
         qp.settings.eps_abs = self.eps_abs
@@ -220,6 +250,7 @@ class QPController:
     def _fallback(self, q: np.ndarray, qd: np.ndarray, status: str, t_solve: float, iters: int,
                   t_terms: float) -> ControlOutput:
         self.n_fallbacks += 1
+        self._try_unconstrained = self.unconstrained_first
         self._qp = None  # the next step starts the QP afresh (no warm start from a failed solve)
         return ControlOutput(self.fallback_torque(q, qd), np.zeros(_N), status, True, t_solve, iters, t_terms)
 
@@ -232,36 +263,56 @@ class QPController:
         yq[:] = q  # the objective's state vector y holds (q, qd): every linear map below reads it
         yqd[:] = qd
         dyn = self.dyn
+        M, c = self._M, self._c
         # Pinocchio is NaN-safe (no exception, NaN out), so one finiteness test of y below covers (q, qd)
-        # and the target. M goes straight into the equality matrix, J qd into the task's inputs.
-        dyn.compute(yq, yqd, M_out=self._A_M, vel_out=self._ee_vel)
+        # and the target. J qd goes straight into the task's inputs.
+        dyn.compute(yq, yqd, M_out=M, vel_out=self._ee_vel)
         t1 = _perf()
         t_terms = (t1 - t0) * 1e6
         self._ee_update(dyn, target)
+        _multiply(self._damping, yqd, out=c)  # c = h + D qd
+        c += dyn.h
+        self._tau_update(M, c)
         y = self._y
-        if not _isfinite(y.dot(self._ones_y)):  # y = [sqrt(2 W) r, q, qd, 1]
+        if not _isfinite(y.dot(self._ones_y)):  # y = [s_ee, s_tau, q, qd, 1]
             q, qd = np.asarray(q, dtype=float), np.asarray(qd, dtype=float)
             return self._fallback(q, qd, "invalid_input", 0.0, 0, t_terms if _isfinite(q.sum() + qd.sum())
                                   else 0.0)
-        # Objective: H_qdd = F^T F, g_qdd = L^T y (see carefulness.robot.qp.tasks.Objective).
-        self._Ft.dot(self._F, out=self._H_qdd_buf)
-        self._H_qdd[...] = self._H_qdd_buf
-        self._Lt.dot(y, out=self._g_qdd)
-        # Equality: M qdd - tau = -(h + D qd).
-        b = self._b
-        _multiply(self._neg_damping, yqd, out=b)
-        b -= dyn.h
+        # Objective: H = F^T F, g = L^T y (see carefulness.robot.qp.tasks.Objective); bounds on qdd.
+        H, g, Ft, F = self._H, self._g, self._Ft, self._F
+        Ft.dot(F, out=H)
+        self._Lt.dot(y, out=g)
         self._accel_bounds(self._yw, self._lb_qdd, self._ub_qdd)
+        z, z_qdd, z_tau = self._z, self._z_qdd, self._z_tau
+        if self._try_unconstrained:
+            # The unconstrained minimiser H qdd = -g (Cholesky, in place: H is overwritten) ...
+            _negative(g, out=z_qdd)
+            if dposv(self._Hf, z_qdd, overwrite_a=1, overwrite_b=1)[2] == 0:
+                M.dot(z_qdd, out=z_tau)
+                z_tau += c
+                # ... is the QP's solution when it satisfies every bound (NaN fails the test).
+                _subtract(z, self._lb, out=self._slack_lo)
+                _subtract(self._ub, z, out=self._slack_hi)
+                sl = self._slack
+                if sl[sl.argmin()] >= 0.0:
+                    self.n_unconstrained += 1
+                    return ControlOutput(z_tau.copy(), z_qdd.copy(), UNCONSTRAINED, False, (_perf() - t1) * 1e6, 0,
+                                         t_terms)
+            Ft.dot(F, out=H)  # ProxSuite needs H (the Cholesky solve overwrote it)
+        self.n_proxsuite += 1
+        l_tau, u_tau = self._l_tau, self._u_tau
+        _subtract(self._tau_lo, c, out=l_tau)
+        _subtract(self._tau_hi, c, out=u_tau)
         try:
             if self._qp is None:
                 qp = self._new_qp()
-                qp.init(self._H, self._g, self._A, b, None, None, None, self._lb, self._ub)
+                qp.init(H, g, None, None, M, l_tau, u_tau, self._lb_qdd, self._ub_qdd)
                 self._qp = qp
                 res = qp.results
-                self._x, self._info = res.x, res.info  # live views, valid as long as qp
+                self._x, self._info, self._z_mult = res.x, res.info, res.z  # live views, valid as long as qp
             else:
                 qp = self._qp
-                qp.update(self._H, self._g, self._A, b, None, None, None, self._lb, self._ub,
+                qp.update(H, g, None, None, M, l_tau, u_tau, self._lb_qdd, self._ub_qdd,
                           update_preconditioner=False)
             qp.solve()
         except (RuntimeError, ValueError) as exc:  # proxsuite rejects malformed data
@@ -272,6 +323,12 @@ class QPController:
         x = self._x
         if status != _SOLVED or not _isfinite(x.dot(self._ones_x)):
             return self._fallback(yq.copy(), yqd.copy(), status.name, t_solve, int(info.iter), t_terms)
-        tau = _maximum(x[_N:], self._tau_lo)  # the torque box (TorqueBox.clip, inline)
+        # Bounds stay active for many steps in a row: the unconstrained minimiser is tried again once
+        # ProxSuite's solution has no active constraint (all multipliers zero).
+        z_mult = self._z_mult
+        self._try_unconstrained = self.unconstrained_first and not z_mult.dot(z_mult) > 0.0
+        tau = M.dot(x)
+        tau += c
+        _maximum(tau, self._tau_lo, out=tau)  # the torque box (TorqueBox.clip, inline): ProxSuite's tolerance
         _minimum(tau, self._tau_hi, out=tau)
-        return ControlOutput(tau, x[:_N].copy(), _SOLVED_NAME, False, t_solve, int(info.iter), t_terms)
+        return ControlOutput(tau, x.copy(), _SOLVED_NAME, False, t_solve, int(info.iter), t_terms)

@@ -1,8 +1,9 @@
 """The QP objective's terms over the joint accelerations ``qdd`` (7,) [rad/s^2], and how they are stacked.
 
 World frame; positions [m], orientations as rotation matrices, accelerations
-[m/s^2] and [rad/s^2]. With the QP's variables ``X = [qdd, tau]``, the
-objective is ``0.5 X^T H X + g^T X`` with
+[m/s^2] and [rad/s^2]. The QP's variables are ``qdd``; the torques follow
+from the equations of motion, ``tau = M qdd + h + D qd``. The objective is
+``0.5 qdd^T H qdd + g^T qdd`` with
 
 - **end-effector task** (:class:`EndEffectorTask`, paper Eq. 7):
   ``|sqrt(W) (J qdd + Jdot qd - xdd*)|^2``, the task acceleration
@@ -13,19 +14,24 @@ objective is ``0.5 X^T H X + g^T X`` with
 - **posture task** (:class:`PostureTask`): ``w_post |qdd - qdd_post|^2``,
   ``qdd_post = Kp_post (q_post - q) - Kd_post qd``, which settles the
   redundant degree of freedom;
-- **torque regularisation** (:func:`torque_hessian`): ``w_tau |tau|^2``.
+- **torque regularisation** (:class:`TorqueTask`): ``w_tau |tau|^2`` with
+  ``tau = M qdd + h + D qd`` (:func:`torque_hessian` is its Hessian over ``tau``,
+  the reference form with the torques as variables).
 
 Gains and weights come from a :class:`~carefulness.robot.modes.ModeParams`.
 
 The stacking (:class:`Objective`): each term gives a Hessian factor ``F``
 (``H = sum F^T F``) and a gradient map ``L`` applied to a vector ``s``
 (``g = sum L^T s``). The end-effector task's factor is also its gradient
-map (``F_ee = L_ee = sqrt(2 W) J``, ``s_ee = sqrt(2 W) (Jdot qd - xdd*)``),
-the posture task's gradient is linear in the state ``w = [q, qd, 1]``. So one
-matrix ``G = [F_post (7); F_ee (6); L_post (15)]`` (28, 7) and one vector
-``y = [s_ee (6); w (15)]`` (21,) give ``H_qdd = G[:13]^T G[:13]`` and
-``g_qdd = G[7:]^T y``: two BLAS calls per control step, and only ``F_ee``
-and ``y`` change from step to step. No I/O.
+map (``F_ee = L_ee = sqrt(2 W) J``, ``s_ee = sqrt(2 W) (Jdot qd - xdd*)``), and
+so is the torque term's once the torques are eliminated through the equations
+of motion (``tau = M qdd + c``, ``c = h + D qd``: ``F_tau = L_tau = sqrt(2 w_tau) M``,
+``s_tau = sqrt(2 w_tau) c``); the posture task's gradient is linear in the
+state ``w = [q, qd, 1]``. So one matrix
+``G = [F_post (7); F_ee (6); F_tau (7); L_post (15)]`` (35, 7) and one vector
+``y = [s_ee (6); s_tau (7); w (15)]`` (28,) give ``H = G[:20]^T G[:20]`` and
+``g = G[7:]^T y``: two BLAS calls per control step, and only ``F_ee``,
+``F_tau`` and ``s`` change from step to step. No I/O.
 """
 
 from __future__ import annotations
@@ -44,6 +50,7 @@ __all__ = [
     "Objective",
     "PostureTask",
     "TaskTarget",
+    "TorqueTask",
     "task_acceleration",
     "torque_hessian",
 ]
@@ -92,7 +99,8 @@ def task_acceleration(params: ModeParams, terms: DynTerms, target: TaskTarget, w
 
 
 def torque_hessian(params: ModeParams) -> np.ndarray:
-    """The torque regularisation's Hessian block (7, 7): ``2 w_tau I``."""
+    """The torque regularisation's Hessian over ``tau`` (7, 7): ``2 w_tau I`` (reference form, torques as
+    variables; the controller eliminates them, :class:`TorqueTask`)."""
     return 2.0 * params.w_tau * np.eye(7)
 
 
@@ -238,29 +246,58 @@ class PostureTask:
             self._L[14] = -self._c_kp * q_posture
 
 
-class Objective:
-    """The ``qdd`` block of the QP objective, stacked (see the module docstring).
+class TorqueTask:
+    """The torque regularisation ``w_tau |tau|^2`` with the torques eliminated: ``tau = M qdd + c``.
 
-    ``G`` (28, 7) ``= [F_post (7); F_ee (6); L_post (15)]``, ``y`` (21,) ``= [s_ee (6); q (7); qd (7); 1]``.
-    :attr:`ee` and :attr:`posture` write their blocks; :attr:`q`, :attr:`qd` and :attr:`w` (``[q, qd, 1]``)
-    are views of ``y`` the controller fills with the state. Then
-    ``H_qdd = F^T F`` with ``F = G[:13]`` (:attr:`F`, :attr:`Ft`) and ``g_qdd = L^T y`` with ``L = G[7:]``
-    (:attr:`Lt`).
+    ``c = h + D qd`` [N m] (bias forces plus the joint damping MuJoCo applies
+    as a passive force). The term is ``|sqrt(2 w_tau) (M qdd + c)|^2 / 2``: Hessian factor
+    ``sqrt(2 w_tau) M`` (7, 7) written into ``factor_out`` and residual
+    ``sqrt(2 w_tau) c`` (7,) into ``residual_out`` (views of the :class:`Objective`'s arrays).
+    """
+
+    def __init__(self, residual_out: np.ndarray, factor_out: np.ndarray) -> None:
+        self._r = residual_out
+        self._F = factor_out
+        self._sw = 0.0
+
+    def set_params(self, p: ModeParams) -> None:
+        """Set the weight ``w_tau`` of mode ``p``."""
+        self._sw = float(np.sqrt(2.0 * p.w_tau))
+
+    def update(self, M: np.ndarray, c: np.ndarray) -> None:
+        """Factor and residual at the mass matrix ``M`` (7, 7) and ``c = h + D qd`` (7,) [N m]."""
+        _multiply(M, self._sw, out=self._F)
+        _multiply(c, self._sw, out=self._r)
+
+
+class Objective:
+    """The QP objective over ``qdd``, stacked (see the module docstring).
+
+    ``G`` (35, 7) ``= [F_post (7); F_ee (6); F_tau (7); L_post (15)]``,
+    ``y`` (28,) ``= [s_ee (6); s_tau (7); q (7); qd (7); 1]``. :attr:`ee`,
+    :attr:`torque` and :attr:`posture` write their blocks; :attr:`q`, :attr:`qd`
+    and :attr:`w` (``[q, qd, 1]``) are views of ``y`` the controller fills with
+    the state. Then ``H = F^T F`` with ``F = G[:20]`` (:attr:`F`, :attr:`Ft`)
+    and ``g = L^T y`` with ``L = G[7:]`` (:attr:`Lt`).
     """
 
     def __init__(self) -> None:
-        n_post, n_ee, n_state = 7, EndEffectorTask.ROWS, 15
-        self.G = np.zeros((n_post + n_ee + n_state, 7))
-        self.y = np.zeros(n_ee + n_state)
+        n_post, n_ee, n_tau, n_state = 7, EndEffectorTask.ROWS, 7, 15
+        n_f = n_post + n_ee + n_tau
+        self.G = np.zeros((n_f + n_state, 7))
+        self.y = np.zeros(n_ee + n_tau + n_state)
         self.y[-1] = 1.0
         self.ee = EndEffectorTask(residual_out=self.y[:n_ee], factor_out=self.G[n_post:n_post + n_ee])
-        self.posture = PostureTask(factor_out=self.G[:n_post], gradient_out=self.G[n_post + n_ee:])
-        self.q, self.qd, self.w = self.y[n_ee:n_ee + 7], self.y[n_ee + 7:n_ee + 14], self.y[n_ee:]
-        self.F = self.G[:n_post + n_ee]
+        self.torque = TorqueTask(residual_out=self.y[n_ee:n_ee + n_tau], factor_out=self.G[n_post + n_ee:n_f])
+        self.posture = PostureTask(factor_out=self.G[:n_post], gradient_out=self.G[n_f:])
+        s0 = n_ee + n_tau
+        self.q, self.qd, self.w = self.y[s0:s0 + 7], self.y[s0 + 7:s0 + 14], self.y[s0:]
+        self.F = self.G[:n_f]
         self.Ft = self.F.T
         self.Lt = self.G[n_post:].T
 
     def set_params(self, p: ModeParams) -> None:
-        """Set the mode of both tasks."""
+        """Set the mode of every term."""
         self.ee.set_params(p)
+        self.torque.set_params(p)
         self.posture.set_params(p)
