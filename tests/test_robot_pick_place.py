@@ -52,6 +52,20 @@ def test_pick_and_place_delivers_the_cup_upright_in_both_modes(full_run):
     assert np.linalg.norm(r.cup_final_pos[:2] - np.array(DEFAULT_PLACE_POS)[:2]) < 0.03
 
 
+def test_completion_is_measured_the_cup_released_and_at_rest(full_run):
+    r = full_run
+    # measured in the simulation: after the gripper starts opening, before the simulation ends
+    assert r.cup_settled and r.release_time_s < r.completion_time_s <= r.n_steps * 0.001
+    # the plan's duration is its own field: the open move and the retreat after the release
+    assert r.planned_duration_s > r.release_time_s + TASK.grip_time
+    assert r.completion_time_s != r.planned_duration_s
+    tr = r.track
+    after = tr.t >= r.completion_time_s
+    # from then on the cup stands still (its centre moves less than a millimetre)
+    assert np.abs(tr.cup_pos[after] - tr.cup_pos[after][-1]).max() < 1e-3
+    assert r.summary()["planned_duration_s"] == r.planned_duration_s
+
+
 def test_careful_full_cup_spills_nothing_not_careful_spills(full_run):
     r = full_run
     if r.mode == "careful":

@@ -92,6 +92,7 @@ MANIFEST_COLUMNS: tuple[str, ...] = (*TRIAL_KEY, "source", "stage", "status", "r
 #: ``carefulness bench``).
 ROBOT_OUTCOME_FIELDS: tuple[str, ...] = (
     "completion_time_s",
+    "planned_duration_s",
     "spilled_fraction",
     "n_spilled",
     "n_spheres",

@@ -45,7 +45,7 @@ from carefulness.robot.scene import (
 from carefulness.robot.trajectory import TaskParams, pick_and_place
 
 __all__ = [
-    "FILL_LEVELS", "SETTLE_AFTER_S", "PickPlaceResult", "PickPlaceTrack", "clear_cache", "demo_runs",
+    "FILL_LEVELS", "REST_ANGULAR_SPEED", "REST_SPEED", "SETTLE_AFTER_S", "PickPlaceResult", "PickPlaceTrack", "clear_cache", "demo_runs",
     "simulate_pick_place",
 ]
 
@@ -53,6 +53,10 @@ __all__ = [
 FILL_LEVELS: dict[str, float] = {"empty": 0.0, "half": 0.5, "full": 0.9}
 #: Time [s] simulated after the end of the task so the released cup comes to rest.
 SETTLE_AFTER_S = 0.3
+#: The released cup is at rest below this speed of its origin [m/s] ...
+REST_SPEED = 0.005
+#: ... and this angular speed [rad/s].
+REST_ANGULAR_SPEED = 0.05
 
 
 @dataclass(eq=False)
@@ -96,8 +100,13 @@ class PickPlaceTrack:
 class PickPlaceResult:
     """Outcome of one simulated pick and place (SI units).
 
-    ``completion_time_s``: duration of the task (approach to retreat);
-    ``release_time_s``: when the gripper starts opening at the place;
+    ``completion_time_s``: measured in the simulation, the first time [s]
+    from which the cup is released (no contact with the gripper) and at rest
+    (:data:`REST_SPEED`, :data:`REST_ANGULAR_SPEED`) until the simulation
+    ends, after the gripper started opening (the simulated end of the run when
+    it never is; ``cup_settled`` says which); ``planned_duration_s``: the
+    trajectory's duration (approach to retreat), a constant per mode and
+    place; ``release_time_s``: when the gripper starts opening at the place;
     ``cup_error_m``: distance of the cup's base centre from the place point at
     the end; ``cup_final_tilt_deg`` / ``peak_cup_tilt_deg``: tilt of the cup's
     axis from vertical at the end / the largest while carried;
@@ -108,7 +117,9 @@ class PickPlaceResult:
     reproducible), ``qp_iterations_mean`` / ``qp_iterations_max``: ProxSuite
     iterations per step (reproducible), ``control_median_us`` /
     ``control_p99_us``: whole control step (Pinocchio + QP);
-    ``n_fallbacks``; ``torque_violations``: steps with a commanded
+    ``n_fallbacks``; ``qp_proxsuite_steps``: control steps whose QP went to
+    ProxSuite (the others were unconstrained, see :mod:`carefulness.robot.qp.controller`);
+    ``torque_violations``: steps with a commanded
     ``|tau| > tau_max`` (0 by construction); ``wall_time_s``: wall-clock time
     of the run's stepping loop; ``controller_time_s``: the sum of the control
     steps' wall time (Pinocchio + QP) and ``physics_time_s``: the sum of the
@@ -120,6 +131,8 @@ class PickPlaceResult:
     mode: str
     fill_fraction: float
     completion_time_s: float
+    planned_duration_s: float
+    cup_settled: bool
     release_time_s: float
     cup_error_m: float
     cup_final_tilt_deg: float
@@ -143,6 +156,7 @@ class PickPlaceResult:
     track: PickPlaceTrack | None = None
     controller_time_s: float = 0.0
     physics_time_s: float = 0.0
+    qp_proxsuite_steps: int = 0
 
     @property
     def placed(self) -> bool:
@@ -198,6 +212,8 @@ class _Cell:
     place_site: int
     rec_bodies: list[int]
     shapes: list[list[tuple[Any, ...]]]
+    gripper_geom: np.ndarray  # (ngeom,) bool: geoms of the gripper
+    cup_geom: np.ndarray  # (ngeom,) bool: geoms of the cup body
 
 
 _CELLS: dict[LiquidParams | None, _Cell] = {}
@@ -223,6 +239,10 @@ def _cell(lp: LiquidParams | None) -> _Cell:
         warnings.simplefilter("ignore")
         scene = build_scene(DEFAULT_CUP_POS, DEFAULT_PLACE_POS, liquid=lp)
     m = scene.model
+    # Bodies at rest (the cup and its liquid on the table before the grasp and after the place) sleep:
+    # MuJoCo skips them until something touches them. Only this simulation's own model: a body moved
+    # kinematically (robot/calibration.py) would not wake up.
+    m.opt.enableflags |= int(mujoco.mjtEnableBit.mjENBL_SLEEP)
     d = mujoco.MjData(m)
     scene.reset(d)
     dyn = ArmDynamics.from_scene(scene, d)
@@ -236,6 +256,8 @@ def _cell(lp: LiquidParams | None) -> _Cell:
         liq_offset=m.body_pos[liq_ids] - np.asarray(DEFAULT_CUP_POS, float),
         place_site=int(m.site("place_target").id), rec_bodies=rec_bodies,
         shapes=[_body_shapes(m, b) for b in rec_bodies],
+        gripper_geom=np.array([m.body(int(b)).name.startswith(GRIPPER_PREFIX) for b in m.geom_bodyid]),
+        cup_geom=m.geom_bodyid == cup_id,
     )
     _CELLS[lp] = cell
     return cell
@@ -254,6 +276,15 @@ def _place(cell: _Cell, cup_pos: np.ndarray, place_pos: np.ndarray) -> mujoco.Mj
     d.qpos[cell.cup_qadr : cell.cup_qadr + 3] = cup_pos
     mujoco.mj_forward(m, d)
     return d
+
+
+def _touches(d: mujoco.MjData, geoms_a: np.ndarray, geoms_b: np.ndarray) -> bool:
+    """Whether any active contact is between a geom of ``geoms_a`` and one of ``geoms_b`` (bool masks)."""
+    if d.ncon == 0:
+        return False
+    g = d.contact.geom
+    a, b = geoms_a[g[:, 0]], geoms_b[g[:, 1]]
+    return bool(np.any((a & b) | (geoms_b[g[:, 0]] & geoms_a[g[:, 1]])))
 
 
 def _index(adr: np.ndarray) -> slice | np.ndarray:
@@ -348,6 +379,11 @@ def simulate_pick_place(
     taus = np.zeros((n, 7))
     peak_tilt = peak_grip_tilt = peak_acc = 0.0
     v_prev = d.qvel[cup_qvel : cup_qvel + 3].copy()
+    cup_v, cup_w = d.qvel[cup_qvel : cup_qvel + 3], d.qvel[cup_qvel + 3 : cup_qvel + 6]
+    gripper_geom, cup_geom = cell.gripper_geom, cell.cup_geom
+    k_release = int(np.ceil(t_release / dt - 1e-9))
+    rest_v2, rest_w2 = REST_SPEED**2, REST_ANGULAR_SPEED**2
+    settled_at: int | None = None  # the step after which the cup has been released and at rest
     samples: dict[str, list] = {k: [] for k in ("t", "bp", "bq", "cp", "cq", "liq", "tau", "tilt", "qp", "seg")}
     qpos, qvel, dctrl = d.qpos, d.qvel, d.ctrl
     perf = time.perf_counter
@@ -371,6 +407,12 @@ def simulate_pick_place(
         qp_us[k] = out.solve_time_us
         qp_iter[k] = out.iterations
         taus[k] = tau
+        if k >= k_release:  # released and at rest: the cheap velocity test first, then the contacts
+            if cup_v.dot(cup_v) < rest_v2 and cup_w.dot(cup_w) < rest_w2 and not _touches(d, gripper_geom, cup_geom):
+                if settled_at is None:
+                    settled_at = k
+            else:
+                settled_at = None
         if k % record_every == 0:
             t = k * dt
             carried = t_lift <= t <= t_release
@@ -423,7 +465,9 @@ def simulate_pick_place(
     return PickPlaceResult(
         mode=params.name,
         fill_fraction=ff,
-        completion_time_s=traj.duration,
+        completion_time_s=(settled_at + 1) * dt if settled_at is not None else n * dt,
+        planned_duration_s=traj.duration,
+        cup_settled=settled_at is not None,
         release_time_s=t_release,
         cup_error_m=float(np.linalg.norm(cup_final - place_xyz)),
         cup_final_tilt_deg=float(np.degrees(np.arccos(np.clip(R[2, 2], -1.0, 1.0)))),
@@ -447,6 +491,7 @@ def simulate_pick_place(
         track=track,
         controller_time_s=float(ctrl_us.sum() * 1e-6),
         physics_time_s=float(phys_us.sum() * 1e-6),
+        qp_proxsuite_steps=ctrl.n_proxsuite,
     )
 
 
