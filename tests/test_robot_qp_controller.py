@@ -5,7 +5,7 @@ import pytest
 from proxsuite import proxqp
 
 from _robot_sim import make_sim
-from carefulness.robot.qp.controller import UNCONSTRAINED, QPController, TaskTarget
+from carefulness.robot.qp.controller import ACTIVE_SET, UNCONSTRAINED, QPController, TaskTarget
 from carefulness.robot.qp.limits import acceleration_bounds
 from carefulness.robot.qp.tasks import task_acceleration, torque_hessian
 from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
@@ -134,13 +134,14 @@ def test_the_7_variable_qp_is_the_papers_qp(sim, mode):
         ref = _paper_qp(QPController(dyn, mode, q_posture=q + 0.1), q, qd, target, hold)
         for first in (True, False):
             ctrl = QPController(dyn, mode, q_posture=q + 0.1, unconstrained_first=first, eps_abs=1e-9)
-            out = ctrl.step(q, qd, target)
-            assert not out.fallback
-            seen.add(out.status)
-            np.testing.assert_allclose(out.qdd, ref[:7], atol=1e-5 * max(1.0, np.abs(ref[:7]).max()))
-            np.testing.assert_allclose(out.tau, np.clip(ref[7:], -dyn.tau_max, dyn.tau_max), atol=1e-4)
-            assert np.all(np.abs(out.tau) <= dyn.tau_max)
-    assert seen == {UNCONSTRAINED, "PROXQP_SOLVED"}  # both paths were exercised
+            for _ in range(2):  # the second step starts from the first one's active set
+                out = ctrl.step(q, qd, target)
+                assert not out.fallback
+                seen.add(out.status)
+                np.testing.assert_allclose(out.qdd, ref[:7], atol=1e-5 * max(1.0, np.abs(ref[:7]).max()))
+                np.testing.assert_allclose(out.tau, np.clip(ref[7:], -dyn.tau_max, dyn.tau_max), atol=1e-4)
+                assert np.all(np.abs(out.tau) <= dyn.tau_max)
+    assert seen == {UNCONSTRAINED, ACTIVE_SET, "PROXQP_SOLVED"}  # every path was exercised
 
 
 def test_unconstrained_steps_skip_proxsuite_and_active_bounds_use_it(sim):
@@ -157,9 +158,11 @@ def test_unconstrained_steps_skip_proxsuite_and_active_bounds_use_it(sim):
     out = ctrl.step(q, fast, TaskTarget(pos=pos, rot=rot))
     assert out.status == "PROXQP_SOLVED" and ctrl.n_proxsuite == 1
     assert out.qdd[0] <= (ctrl.qd_max[0] - fast[0]) / ctrl.vel_horizon + 1e-6
-    # ... and the next step too (the bound stays active), without trying the unconstrained minimiser first
-    out = ctrl.step(q, fast, TaskTarget(pos=pos, rot=rot))
-    assert out.status == "PROXQP_SOLVED" and ctrl.n_proxsuite == 2 and ctrl.n_unconstrained == 1
+    # ... and the next step starts from that active set: the same solution, without ProxSuite
+    again = ctrl.step(q, fast, TaskTarget(pos=pos, rot=rot))
+    assert again.status == ACTIVE_SET and (ctrl.n_proxsuite, ctrl.n_active_set, ctrl.n_unconstrained) == (1, 1, 1)
+    np.testing.assert_allclose(again.qdd, out.qdd, atol=1e-4)
+    assert again.qdd[0] == pytest.approx((ctrl.qd_max[0] - fast[0]) / ctrl.vel_horizon)  # exactly on the bound
     never = QPController(sim.dyn, CAREFUL, q_posture=q, unconstrained_first=False)
     for _ in range(3):
         assert never.step(q, np.zeros(7), TaskTarget(pos=pos, rot=rot)).status == "PROXQP_SOLVED"

@@ -1,12 +1,23 @@
-"""Speed of the robot controller and of the simulation: ``run(n_steps, seed) -> dict``.
+"""Speed of the robot controller and of the simulation: ``run(...) -> dict``.
 
-Times in microseconds; the baselines (one ``mj_step`` and one Pinocchio
-``rnea`` of the same model, measured in the same process) let the figures be
-read as ratios on any machine.
+The headline is the control step (Pinocchio terms + the 7-variable QP) in the
+closed loop the workflow runs: the pick and place of :mod:`carefulness.robot.pick_place`,
+careful and not careful, with a full and an empty cup. Its baseline is the
+``mj_step`` of the same scene in the same loop (each control step and the
+physics step it drives are timed one after the other), so the ratio
+``control_step_over_mj_step`` reads the same on any machine and under load.
+Also: the same runs with every step handed to ProxSuite (the controller's
+``unconstrained_first=False``: what the unconstrained shortcut buys), a stress
+run with random step targets that drive joints onto their limits (the old
+bench), the cost of the liquid proxy (``mj_step`` with and without it, in the
+same task), and one Pinocchio ``rnea`` as a second baseline. Times in
+microseconds: medians and p99 over steps; repeated ``repeats`` times, the
+median of the repeats reported with their spread.
 """
 
 from __future__ import annotations
 
+import os
 import time
 import warnings
 from typing import Any
@@ -15,25 +26,45 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
+from carefulness.bench.machine import machine_facts
+
 __all__ = ["run"]
 
 
-def _stats(x: list[float]) -> dict[str, float]:
-    a = np.asarray(x)
+def _stats(x: Any) -> dict[str, float]:
+    a = np.asarray(x, float)
     return {"median_us": float(np.median(a)), "p99_us": float(np.percentile(a, 99))}
 
 
-def run(n_steps: int = 5000, seed: int = 0) -> dict[str, Any]:
-    """Closed-loop run with the gripper attached: random reachable targets, careful mode (library default).
+def _task_runs(unconstrained_first: bool) -> dict[str, Any]:
+    """The four pick and places (mode x fill) of the default task; per-step times pooled over them."""
+    from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
+    from carefulness.robot.pick_place import FILL_LEVELS, simulate_pick_place
+    from carefulness.robot.scene import DEFAULT_CUP_POS, DEFAULT_PLACE_POS
+    from carefulness.robot.trajectory import TaskParams
 
-    Returns medians and p99s of one control step (Pinocchio terms + QP) split
-    into its parts, the real-time factors of ``mj_step`` alone and of
-    step + controller at the 1 ms step (gripper attached, empty cup), the same
-    with the liquid proxy in the cup, and the baselines with ratios.
-    """
-    from carefulness.robot.qp.controller import QPController, TaskTarget
-    from carefulness.robot.modes import CAREFUL
+    out: dict[str, Any] = {"runs": []}
+    for mode in (CAREFUL, NOT_CAREFUL):
+        for fill in ("full", "empty"):
+            r = simulate_pick_place(mode, FILL_LEVELS[fill], DEFAULT_CUP_POS, DEFAULT_PLACE_POS, task_params=TaskParams(),
+                                    with_track=False, unconstrained_first=unconstrained_first)
+            out["runs"].append({
+                "mode": mode.name, "fill": fill, "n_steps": r.n_steps,
+                "control_step": {"median_us": r.control_median_us, "p99_us": r.control_p99_us},
+                "mj_step": {"median_us": r.physics_median_us, "p99_us": r.physics_p99_us},
+                "qp_proxsuite_share": r.qp_proxsuite_steps / r.n_steps,
+                "spilled_fraction": r.spilled_fraction, "peak_cup_tilt_deg": r.peak_cup_tilt_deg,
+                "torque_violations": r.torque_violations, "n_fallbacks": r.n_fallbacks,
+            })
+    return out
+
+
+def _closed_loop_random(n_steps: int, seed: int) -> dict[str, Any]:
+    """The stress run: random 8 cm step targets every 0.5 s around the ready pose (careful mode, empty
+    cup on the table); joints end up on their position and speed limits, so most steps need ProxSuite."""
     from carefulness.robot.dynamics import ArmDynamics
+    from carefulness.robot.modes import CAREFUL
+    from carefulness.robot.qp.controller import UNCONSTRAINED, QPController, TaskTarget
     from carefulness.robot.scene import build_scene
 
     with warnings.catch_warnings():
@@ -48,81 +79,97 @@ def run(n_steps: int = 5000, seed: int = 0) -> dict[str, Any]:
     rng = np.random.default_rng(seed)
     p0 = d.site(scene.tool_site).xpos.copy()
     R0 = d.site(scene.tool_site).xmat.reshape(3, 3).copy()
-    targets = [p0 + rng.uniform(-0.08, 0.08, 3) for _ in range(max(1, n_steps // 500 + 1))]
-    terms, qp, total, step_ctrl, cpu = [], [], [], [], []
-    fallbacks = 0
-    t_loop = time.perf_counter()
+    targets = [TaskTarget(pos=p0 + rng.uniform(-0.08, 0.08, 3), rot=R0) for _ in range(n_steps // 500 + 1)]
+    total, terms, qp, mj, cpu, unc = (np.zeros(n_steps) for _ in range(6))
+    perf, thread = time.perf_counter, time.thread_time_ns
     for k in range(n_steps):
-        t0 = time.perf_counter()
-        c0 = time.thread_time_ns()
-        out = ctrl.step(d.qpos[qa], d.qvel[va], TaskTarget(pos=targets[k // 500], rot=R0))
-        c1 = time.thread_time_ns()
-        t1 = time.perf_counter()
-        cpu.append((c1 - c0) / 1e3)
+        c0 = thread()
+        t0 = perf()
+        out = ctrl.step(d.qpos[qa], d.qvel[va], targets[k // 500])
+        t1 = perf()
+        c1 = thread()
         d.ctrl[act] = out.tau
         mujoco.mj_step(m, d)
-        t2 = time.perf_counter()
-        terms.append(out.terms_time_us)
-        qp.append(out.solve_time_us)
-        total.append((t1 - t0) * 1e6)
-        step_ctrl.append((t2 - t0) * 1e6)
-        fallbacks += out.fallback
-    loop_s = time.perf_counter() - t_loop
-    # mj_step alone (zero torque would let the arm fall: hold the last torques)
-    mj = []
-    for _ in range(min(n_steps, 2000)):
-        t0 = time.perf_counter()
-        mujoco.mj_step(m, d)
-        mj.append((time.perf_counter() - t0) * 1e6)
+        t2 = perf()
+        total[k], mj[k], cpu[k] = (t1 - t0) * 1e6, (t2 - t1) * 1e6, (c1 - c0) / 1e3
+        terms[k], qp[k], unc[k] = out.terms_time_us, out.solve_time_us, out.status == UNCONSTRAINED
     q, v = d.qpos[qa].copy(), d.qvel[va].copy()
-    rnea = []
-    for _ in range(2000):
-        t0 = time.perf_counter()
-        pin.rnea(dyn.model, dyn.data, q, v, np.zeros(7))
-        rnea.append((time.perf_counter() - t0) * 1e6)
-    # The same with the liquid proxy in the cup (full cup, cup at rest on the table).
-    from carefulness.robot.liquid import LiquidParams
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        scene_l = build_scene(liquid=LiquidParams())
-    ml = scene_l.model
-    dl = mujoco.MjData(ml)
-    scene_l.reset(dl)
-    ctrl_l = QPController(dyn, CAREFUL, q_posture=dl.qpos[qa].copy())
-    mj_l, loop_l = [], []
-    target_l = TaskTarget(pos=p0, rot=R0)
-    for _ in range(min(n_steps, 2000)):
-        t0 = time.perf_counter()
-        out = ctrl_l.step(dl.qpos[qa], dl.qvel[va], target_l)
-        dl.ctrl[act] = out.tau
-        t1 = time.perf_counter()
-        mujoco.mj_step(ml, dl)
-        t2 = time.perf_counter()
-        mj_l.append((t2 - t1) * 1e6)
-        loop_l.append((t2 - t0) * 1e6)
-    dt_us = m.opt.timestep * 1e6
-    mj_med, rnea_med = float(np.median(mj)), float(np.median(rnea))
-    ctrl_med = float(np.median(total))
+    rnea = np.zeros(2000)
+    zero = np.zeros(7)
+    for i in range(rnea.size):
+        t0 = perf()
+        pin.rnea(dyn.model, dyn.data, q, v, zero)
+        rnea[i] = (perf() - t0) * 1e6
     return {
-        "n_steps": n_steps,
-        "seed": seed,
-        "control_step": _stats(total),
-        # CPU time of the thread: insensitive to the process being pre-empted.
-        "control_step_cpu": _stats(cpu),
-        "pinocchio_terms": _stats(terms),
-        "qp": _stats(qp),
-        "qp_fallbacks": int(fallbacks),
-        "mj_step": _stats(mj),
-        "step_plus_controller": _stats(step_ctrl),
-        "real_time_factor_mj_step": dt_us / mj_med,
-        "real_time_factor_step_plus_controller": dt_us / float(np.median(step_ctrl)),
-        "real_time_factor_loop_wall": n_steps * m.opt.timestep / loop_s,
-        "mj_step_with_liquid": _stats(mj_l),
-        "n_liquid_spheres": int(LiquidParams().count()),
-        "real_time_factor_mj_step_with_liquid": dt_us / float(np.median(mj_l)),
-        "real_time_factor_step_plus_controller_with_liquid": dt_us / float(np.median(loop_l)),
-        "baseline_rnea_us": rnea_med,
-        "control_step_over_mj_step": ctrl_med / mj_med,
-        "control_step_over_rnea": ctrl_med / rnea_med,
+        "n_steps": n_steps, "seed": seed, "control_step": _stats(total), "control_step_cpu": _stats(cpu),
+        "pinocchio_terms": _stats(terms), "qp": _stats(qp), "mj_step": _stats(mj),
+        "unconstrained_share": float(unc.mean()), "qp_fallbacks": int(ctrl.n_fallbacks),
+        "control_step_over_mj_step": float(np.median(total) / np.median(mj)),
+        "baseline_rnea_us": float(np.median(rnea)),
+        "control_step_over_rnea": float(np.median(total) / np.median(rnea)),
+    }
+
+
+def _pool(runs: list[dict[str, Any]], key: str, stat: str, fills: tuple[str, ...] = ("full", "empty")) -> float:
+    """The median over runs of one per-run statistic (runs are weighted alike)."""
+    return float(np.median([r[key][stat] for r in runs if r["fill"] in fills]))
+
+
+def run(n_steps: int = 5000, seed: int = 0, repeats: int = 3) -> dict[str, Any]:
+    """The controller bench (see the module docstring); ``repeats`` rounds, each: the task runs with the
+    shortcut, the same without it, and the stress run of ``n_steps`` steps."""
+    load0 = os.getloadavg()
+    rounds = []
+    for i in range(repeats):
+        fast = _task_runs(True)["runs"]
+        proxsuite = _task_runs(False)["runs"]
+        stress = _closed_loop_random(n_steps, seed + i)
+        rounds.append({"task": fast, "task_proxsuite_every_step": proxsuite, "stress_random_targets": stress})
+    load1 = os.getloadavg()
+
+    def summary(runs_key: str) -> dict[str, Any]:
+        per = []
+        for r in rounds:
+            runs = r[runs_key]
+            ctrl_med = _pool(runs, "control_step", "median_us")
+            mj_med = _pool(runs, "mj_step", "median_us", ("empty",))  # the arm, the gripper and the cup, no liquid
+            per.append({
+                "control_step_median_us": ctrl_med,
+                "control_step_p99_us": _pool(runs, "control_step", "p99_us"),
+                "mj_step_median_us": mj_med,
+                "control_step_over_mj_step": ctrl_med / mj_med,
+                "proxsuite_share": float(np.mean([x["qp_proxsuite_share"] for x in runs])),
+            })
+        return {k: float(np.median([p[k] for p in per])) for k in per[0]} | {
+            "spread_over_repeats": {k: [round(p[k], 3) for p in per] for k in per[0]}}
+
+    liquid = []
+    for r in rounds:
+        full = _pool(r["task"], "mj_step", "median_us", ("full",))
+        empty = _pool(r["task"], "mj_step", "median_us", ("empty",))
+        liquid.append(full / empty)
+    stress = [r["stress_random_targets"] for r in rounds]
+    return {
+        "what": "one control step (Pinocchio terms + the 7-variable QP) in the closed-loop pick and place, "
+                "against the mj_step of the same scene timed in the same loop",
+        "control_step": summary("task"),
+        "control_step_proxsuite_every_step": summary("task_proxsuite_every_step"),
+        "stress_random_targets": {
+            "control_step_median_us": float(np.median([s["control_step"]["median_us"] for s in stress])),
+            "control_step_p99_us": float(np.median([s["control_step"]["p99_us"] for s in stress])),
+            "control_step_over_mj_step": float(np.median([s["control_step_over_mj_step"] for s in stress])),
+            "unconstrained_share": float(np.median([s["unconstrained_share"] for s in stress])),
+            "pinocchio_terms_median_us": float(np.median([s["pinocchio_terms"]["median_us"] for s in stress])),
+            "qp_median_us": float(np.median([s["qp"]["median_us"] for s in stress])),
+            "baseline_rnea_us": float(np.median([s["baseline_rnea_us"] for s in stress])),
+            "control_step_over_rnea": float(np.median([s["control_step_over_rnea"] for s in stress])),
+        },
+        "liquid": {
+            "what": "median mj_step of the task with the full cup (20 liquid spheres) over the empty cup, same run",
+            "mj_step_full_over_empty": float(np.median(liquid)),
+            "spread_over_repeats": [round(x, 3) for x in liquid],
+        },
+        "repeats": repeats,
+        "rounds": rounds,
+        "machine": machine_facts() | {"load_average_start": list(load0), "load_average_end": list(load1)},
     }

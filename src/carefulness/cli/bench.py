@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import platform
 from enum import Enum
 from pathlib import Path
 from typing import Annotated, Any, Optional
@@ -37,8 +36,9 @@ def parse_k(value: str) -> int | str:
 
 
 def _done(payload: dict[str, Any], out: Path) -> None:
-    payload.setdefault("machine", {})
-    payload["machine"].update({"python": platform.python_version(), "platform": platform.platform()})
+    from carefulness.bench.machine import machine_facts
+
+    payload["machine"] = machine_facts() | payload.get("machine", {})
     write_json(out, payload)
     echo(f"{out}")
 
@@ -85,13 +85,14 @@ def lasa(
 @app.command("controller")
 def controller(
     json_out: JsonOpt,
-    n_steps: Annotated[int, typer.Option(help="Control steps timed.")] = 5000,
-    seed: Annotated[int, typer.Option(help="Seed of the random states.")] = 0,
+    n_steps: Annotated[int, typer.Option(help="Control steps of the random-target stress run.")] = 5000,
+    seed: Annotated[int, typer.Option(help="Seed of the random targets.")] = 0,
+    repeats: Annotated[int, typer.Option(help="Rounds (the median is reported, with the spread).")] = 3,
 ) -> None:
-    """One QP control step (Pinocchio terms + ProxSuite) and the simulation's real-time factor."""
+    """One control step (Pinocchio terms + the 7-variable QP) in the pick and place, against mj_step."""
     from carefulness.bench.controller import run
 
-    _done(run(n_steps=n_steps, seed=seed), json_out)
+    _done(run(n_steps=n_steps, seed=seed, repeats=repeats), json_out)
 
 
 @app.command("classifier")

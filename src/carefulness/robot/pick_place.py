@@ -117,6 +117,7 @@ class PickPlaceResult:
     reproducible), ``qp_iterations_mean`` / ``qp_iterations_max``: ProxSuite
     iterations per step (reproducible), ``control_median_us`` /
     ``control_p99_us``: whole control step (Pinocchio + QP);
+    ``physics_median_us`` / ``physics_p99_us``: one ``mj_step`` of the same run (the in-run baseline);
     ``n_fallbacks``; ``qp_proxsuite_steps``: control steps whose QP went to
     ProxSuite (the others were unconstrained, see :mod:`carefulness.robot.qp.controller`);
     ``torque_violations``: steps with a commanded
@@ -148,6 +149,8 @@ class PickPlaceResult:
     qp_iterations_max: int
     control_median_us: float
     control_p99_us: float
+    physics_median_us: float
+    physics_p99_us: float
     n_fallbacks: int
     torque_violations: int
     n_steps: int
@@ -305,6 +308,7 @@ def simulate_pick_place(
     liquid_params: LiquidParams | None = None,
     record_every: int = 10,
     with_track: bool = True,
+    unconstrained_first: bool = True,
 ) -> PickPlaceResult:
     """Simulate one pick and place of the cup in ``mode`` with the cup filled to ``fill_fraction``.
 
@@ -319,7 +323,9 @@ def simulate_pick_place(
     ``liquid_params``: the sphere proxy (default :class:`LiquidParams`; its
     ``fill_fraction`` is replaced by ``fill_fraction``); ``record_every``:
     track sampling period in physics steps (1 ms each); ``with_track``: keep
-    the sampled track. Physics at 1 kHz, one QP per physics step.
+    the sampled track; ``unconstrained_first``: the controller's shortcut
+    (:class:`~carefulness.robot.qp.controller.QPController`; False hands every
+    step to ProxSuite, for comparisons). Physics at 1 kHz, one QP per physics step.
 
     The compiled workcell is kept per liquid configuration (:func:`clear_cache`
     forgets it): a run moves the cup and its liquid to ``cup_pos`` and starts
@@ -351,7 +357,7 @@ def simulate_pick_place(
     dyn.reset_data()
     qa, va = _index(scene.arm_qpos_adr), _index(scene.arm_dof_adr)
     act, gact = _index(scene.arm_actuators), scene.gripper_actuator
-    ctrl = QPController(dyn, params, q_posture=d.qpos[qa].copy())
+    ctrl = QPController(dyn, params, q_posture=d.qpos[qa].copy(), unconstrained_first=unconstrained_first)
     site = d.site(scene.tool_site)
     start = site.xpos.copy()
     traj = pick_and_place(start, cup_xyz, place_xyz, GRASP_ROT, params, task_params)
@@ -481,6 +487,8 @@ def simulate_pick_place(
         qp_p99_us=float(np.percentile(qp_us, 99)),
         control_median_us=float(np.median(ctrl_us)),
         control_p99_us=float(np.percentile(ctrl_us, 99)),
+        physics_median_us=float(np.median(phys_us)),
+        physics_p99_us=float(np.percentile(phys_us, 99)),
         qp_iterations_mean=float(qp_iter.mean()) if n else 0.0,
         qp_iterations_max=int(qp_iter.max()) if n else 0,
         n_fallbacks=ctrl.n_fallbacks,

@@ -18,15 +18,22 @@ so the torques are eliminated and the same QP has 7 variables:
   limits (:class:`~carefulness.robot.qp.limits.TorqueBox`).
 
 Solving: the objective's minimiser without constraints is one Cholesky solve
-(LAPACK ``dposv``); when it satisfies every bound it *is* the QP's solution
+(MuJoCo's ``mju_cholFactor`` / ``mju_cholSolve``, already loaded for the
+physics); when it satisfies every bound it *is* the QP's solution
 (the QP is convex: the unconstrained minimiser, if feasible, is optimal, with
 all multipliers zero), and the step reports ``status == "unconstrained"`` and
 0 iterations. Otherwise ProxSuite's dense solver solves the 7-variable QP,
 warm-started from its previous solution. Bounds stay active (or inactive)
-for hundreds of steps in a row, so after a step whose ProxSuite solution had
-an active constraint the next step goes to ProxSuite directly, and the
-unconstrained minimiser is tried again after one with none. Set
-``unconstrained_first=False`` to hand every step to ProxSuite.
+for hundreds of steps in a row (in the pick and place the arm works at its
+joint speed limits), so each step starts from the last one's active set, as
+ProxSuite's multipliers gave it: none -> the unconstrained minimiser is
+tried; only acceleration bounds -> those variables are fixed on their bounds,
+the others come from one Cholesky solve, and the KKT conditions are checked
+(every bound holds, every fixed bound's multiplier has its sign): if they
+hold it is the QP's exact solution (``status == "active_set"``); if not, one
+primal-dual active-set correction (wrong-signed bounds leave the set, violated
+ones join it) is solved and checked the same way; if that fails too, or a
+torque bound was active, ProxSuite solves the step and sets the next active set. Set ``unconstrained_first=False`` to hand every step to ProxSuite.
 
 When the QP fails (status not solved, non-finite result or input) the
 controller returns a defined fallback: gravity compensation plus joint damping
@@ -42,10 +49,10 @@ import math
 import time
 from dataclasses import dataclass
 
+import mujoco
 import numpy as np
 import pinocchio as pin
 from proxsuite import proxqp
-from scipy.linalg.lapack import dposv
 
 from carefulness.errors import RobotModelError
 from carefulness.robot.dynamics import ArmDynamics
@@ -53,16 +60,24 @@ from carefulness.robot.modes import CAREFUL, ModeParams
 from carefulness.robot.qp.limits import AccelerationBounds, TorqueBox
 from carefulness.robot.qp.tasks import Objective, TaskTarget
 
-__all__ = ["UNCONSTRAINED", "ControlOutput", "QPController", "TaskTarget"]
+__all__ = ["ACTIVE_SET", "UNCONSTRAINED", "ControlOutput", "QPController", "TaskTarget"]
 
 _SOLVED = proxqp.QPSolverOutput.PROXQP_SOLVED
 _SOLVED_NAME = _SOLVED.name
 #: The status of a step whose unconstrained minimiser satisfied every bound (no ProxSuite call).
 UNCONSTRAINED = "unconstrained"
+#: The status of a step solved with the previous step's active acceleration bounds, KKT verified.
+ACTIVE_SET = "active_set"
+#: ProxSuite multipliers beyond this mark a bound active.
+_ACTIVE_TOL = 1e-9
+#: Solves with a warm-started active set (the first, then corrections) before a step goes to ProxSuite.
+_ACTIVE_SET_ROUNDS = 2
 # Looked up once (the control step runs at 1 kHz; module attribute lookups add up).
 _perf = time.perf_counter
 _isfinite = math.isfinite
 _multiply, _maximum, _minimum, _subtract, _negative = np.multiply, np.maximum, np.minimum, np.subtract, np.negative
+# MuJoCo's dense Cholesky (in place) and its solve: a 7 x 7 factorisation costs less than the call into it.
+_chol_factor, _chol_solve = mujoco.mju_cholFactor, mujoco.mju_cholSolve
 #: Number of arm joints (and of the QP's variables).
 _N = 7
 
@@ -151,18 +166,22 @@ class QPController:
         self.unconstrained_first = bool(unconstrained_first)
         self.n_fallbacks = 0
         self.n_steps = 0
-        #: Steps solved without ProxSuite (the unconstrained minimiser was feasible) and with it.
+        #: Steps solved without ProxSuite (the unconstrained minimiser, or the last step's active set, was the
+        #: solution) and with it.
         self.n_unconstrained = 0
+        self.n_active_set = 0
         self.n_proxsuite = 0
         self._qp: proxqp.dense.QP | None = None
         self._x: np.ndarray | None = None  # the solver's live solution vector and info (cached per QP object)
         self._info = None
         self._z_mult: np.ndarray | None = None  # its multipliers of the inequalities and the box
         self._try_unconstrained = self.unconstrained_first
+        self._active: tuple[np.ndarray, ...] | None = None  # the active set to try first (see _solve_fixed)
+        self._qp_stale = False  # steps were solved without ProxSuite since its last solve
+        self._active_sets: dict[tuple[bytes, bytes], tuple[np.ndarray, ...]] = {}
         n = _N
         self._M = np.zeros((n, n))  # M(q), written by Pinocchio each step
         self._H = np.zeros((n, n))
-        self._Hf = self._H.T  # the same (symmetric) matrix in Fortran order, for LAPACK in place
         self._g = np.zeros(n)
         self._c = np.zeros(n)  # c = h + D qd: tau = M qdd + c
         self._damping = np.asarray(dynamics.damping, float).copy()
@@ -172,6 +191,7 @@ class QPController:
         self._lb = np.zeros(2 * n)
         self._ub = np.zeros(2 * n)
         self._lb_qdd, self._ub_qdd = self._lb[:n], self._ub[:n]
+        self._b_fixed, self._t7, self._H_fixed = np.zeros(n), np.zeros(n), np.zeros((n, n))
         self._slack = np.zeros(4 * n)
         self._slack_lo, self._slack_hi = self._slack[:2 * n], self._slack[2 * n:]
         self._torque_box = TorqueBox(self.tau_max)
@@ -251,8 +271,86 @@ class QPController:
                   t_terms: float) -> ControlOutput:
         self.n_fallbacks += 1
         self._try_unconstrained = self.unconstrained_first
+        self._active = None
         self._qp = None  # the next step starts the QP afresh (no warm start from a failed solve)
         return ControlOutput(self.fallback_torque(q, qd), np.zeros(_N), status, True, t_solve, iters, t_terms)
+
+    # -- warm-started active set ----------------------------------------------------------------------
+    def _remember_active_set(self, z_mult: np.ndarray) -> None:
+        """From ProxSuite's multipliers (7 torque inequalities, then the 7 box bounds; positive on an upper
+        bound): no active constraint -> try the unconstrained minimiser next; only acceleration bounds
+        active -> try them as the next step's active set; a torque bound active -> ProxSuite again."""
+        torque, box = z_mult[:_N], z_mult[_N:]
+        self._active = None
+        self._try_unconstrained = False
+        if torque.dot(torque) > 0.0:
+            return
+        upper, lower = box > _ACTIVE_TOL, box < -_ACTIVE_TOL
+        if not upper.any() and not lower.any():
+            self._try_unconstrained = True
+            return
+        self._active = self._prepared(upper, lower)
+
+    def _prepared(self, upper: np.ndarray, lower: np.ndarray) -> tuple[np.ndarray, ...]:
+        """The masks :meth:`_solve_fixed` uses for the active set (upper, lower), built once per set."""
+        key = (upper.tobytes(), lower.tobytes())
+        prepared = self._active_sets.get(key)
+        if prepared is None:
+            fixed = upper | lower
+            free = (~fixed).astype(float)
+            prepared = (upper.copy(), lower.copy(), np.outer(free, free), np.diag(fixed.astype(float)), free,
+                        upper.astype(float) - lower.astype(float))
+            self._active_sets[key] = prepared
+        return prepared
+
+    def _solve_fixed(self, active: tuple[np.ndarray, ...], c: np.ndarray) -> bool:
+        """The QP's solution with the acceleration bounds of ``active`` as the active set, if it is one.
+
+        The fixed variables sit on their bounds ``b``; the free ones solve ``H_FF qdd_F = -(g + H b)_F``,
+        written as one 7 x 7 system with the fixed rows and columns replaced by the identity. It is the
+        QP's optimum when every bound holds and every fixed bound's multiplier has its sign
+        (``(H qdd + g)_j <= 0`` on an upper bound, ``>= 0`` on a lower one): the KKT conditions. Writes
+        ``z = [qdd, tau]``; leaves ``H`` and ``g`` as they are.
+        """
+        H, g, z, z_qdd, z_tau = self._H, self._g, self._z, self._z_qdd, self._z_tau
+        b, t, Hm = self._b_fixed, self._t7, self._H_fixed
+        sl = self._slack
+        for round_ in range(_ACTIVE_SET_ROUNDS):
+            upper, lower, ff, dfix, free, sign = active
+            b.fill(0.0)
+            np.copyto(b, self._ub_qdd, where=upper)  # b is zero on the free variables
+            np.copyto(b, self._lb_qdd, where=lower)
+            _multiply(H, ff, out=Hm)
+            Hm += dfix
+            H.dot(b, out=t)
+            t += g
+            t *= free
+            _subtract(b, t, out=t)  # right-hand side: b on the fixed rows, -(g + H b) on the free ones
+            if _chol_factor(Hm, 0.0) != _N:
+                return False
+            _chol_solve(z_qdd, Hm, t)
+            self._M.dot(z_qdd, out=z_tau)
+            z_tau += c
+            _subtract(z, self._lb, out=self._slack_lo)
+            _subtract(self._ub, z, out=self._slack_hi)
+            H.dot(z_qdd, out=t)
+            t += g
+            t *= sign  # positive where a fixed bound's multiplier has the wrong sign
+            primal_ok = sl[sl.argmin()] >= 0.0  # (NaN fails)
+            if primal_ok and t[t.argmax()] <= 0.0:
+                if round_:
+                    self._active = active  # the next step starts from the corrected set
+                return True
+            if round_ + 1 == _ACTIVE_SET_ROUNDS or sl[_N:2 * _N].min() < 0.0 or sl[3 * _N:].min() < 0.0:
+                return False  # out of rounds, or a torque bound (left to ProxSuite) violated
+            # One primal-dual active-set round: drop the wrong-signed bounds, add the violated ones.
+            wrong = t > 0.0
+            new_upper = (upper & ~wrong) | (sl[2 * _N:3 * _N] < 0.0)
+            new_lower = (lower & ~wrong) | (sl[:_N] < 0.0)
+            if not new_upper.any() and not new_lower.any():
+                return False
+            active = self._prepared(new_upper, new_lower)
+        return False
 
     # -- the control step ---------------------------------------------------------------------------
     def step(self, q: np.ndarray, qd: np.ndarray, target: TaskTarget) -> ControlOutput:
@@ -284,10 +382,18 @@ class QPController:
         self._Lt.dot(y, out=g)
         self._accel_bounds(self._yw, self._lb_qdd, self._ub_qdd)
         z, z_qdd, z_tau = self._z, self._z_qdd, self._z_tau
-        if self._try_unconstrained:
+        if self._active is not None:
+            # Last step's active acceleration bounds, fixed; the exact solution if the KKT conditions hold.
+            if self._solve_fixed(self._active, c):
+                self.n_active_set += 1
+                self._qp_stale = True
+                return ControlOutput(z_tau.copy(), z_qdd.copy(), ACTIVE_SET, False, (_perf() - t1) * 1e6, 0,
+                                     t_terms)
+        elif self._try_unconstrained:
             # The unconstrained minimiser H qdd = -g (Cholesky, in place: H is overwritten) ...
-            _negative(g, out=z_qdd)
-            if dposv(self._Hf, z_qdd, overwrite_a=1, overwrite_b=1)[2] == 0:
+            if _chol_factor(H, 0.0) == _N:  # full rank: H is positive definite
+                _chol_solve(z_qdd, H, g)
+                _negative(z_qdd, out=z_qdd)
                 M.dot(z_qdd, out=z_tau)
                 z_tau += c
                 # ... is the QP's solution when it satisfies every bound (NaN fails the test).
@@ -296,10 +402,15 @@ class QPController:
                 sl = self._slack
                 if sl[sl.argmin()] >= 0.0:
                     self.n_unconstrained += 1
+                    self._qp_stale = True
                     return ControlOutput(z_tau.copy(), z_qdd.copy(), UNCONSTRAINED, False, (_perf() - t1) * 1e6, 0,
                                          t_terms)
             Ft.dot(F, out=H)  # ProxSuite needs H (the Cholesky solve overwrote it)
         self.n_proxsuite += 1
+        if self._qp_stale:
+            # ProxSuite last ran steps ago: its warm start and preconditioner belong to another problem.
+            self._qp = None
+        self._qp_stale = False
         l_tau, u_tau = self._l_tau, self._u_tau
         _subtract(self._tau_lo, c, out=l_tau)
         _subtract(self._tau_hi, c, out=u_tau)
@@ -323,10 +434,9 @@ class QPController:
         x = self._x
         if status != _SOLVED or not _isfinite(x.dot(self._ones_x)):
             return self._fallback(yq.copy(), yqd.copy(), status.name, t_solve, int(info.iter), t_terms)
-        # Bounds stay active for many steps in a row: the unconstrained minimiser is tried again once
-        # ProxSuite's solution has no active constraint (all multipliers zero).
-        z_mult = self._z_mult
-        self._try_unconstrained = self.unconstrained_first and not z_mult.dot(z_mult) > 0.0
+        # Bounds stay active (or inactive) for many steps in a row: the next step starts from this one's.
+        if self.unconstrained_first:
+            self._remember_active_set(self._z_mult)
         tau = M.dot(x)
         tau += c
         _maximum(tau, self._tau_lo, out=tau)  # the torque box (TorqueBox.clip, inline): ProxSuite's tolerance
