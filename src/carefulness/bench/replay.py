@@ -3,11 +3,19 @@
 For a sample of trials (from ``results/trials.parquet`` when given, else
 synthetic reaches), times the paper classifier's streaming ``step`` over the
 trial at the capture rate, then one simulated pick and place at 1 kHz in the
-decided mode (the library's default modes and task timing, which a test
-keeps equal to ``workflow/config.yaml``), whose result carries the summed wall
-time of the control steps (Pinocchio + QP) and of ``mj_step``. Reported as medians over trials, with the
-share of each part and the ratio to a baseline measured in the same process
-(one bare ``mj_step`` of the scene, times the number of physics steps).
+decided mode and the trial's fill (the library's default modes and task
+timing, which a test keeps equal to ``workflow/config.yaml``), whose result
+carries the summed wall time of the control steps (Pinocchio + QP) and of
+``mj_step``; the rest of the simulation's time (``other_s``) is the loop's
+own bookkeeping (references, outcome measurements, the sampled track).
+
+Reported as medians over trials, with the share of each part, and as ratios
+to two baselines of the same process: the trial's own ``mj_step`` calls (the
+bare physics of the same task: everything else is overhead on it), and a
+bare ``mj_step`` of the same scene with the arm at rest, times the trial's
+number of steps (what the task's physics costs over a resting scene: the
+liquid and the contacts). The robot stage also records the run (Rerun) and
+starts a process per participant: ``stage robot`` logs each trial's split.
 """
 
 from __future__ import annotations
@@ -67,14 +75,19 @@ def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: i
 
         models = [ReachGMR(0.9), ReachGMR(0.55)]
     clf = PaperClassifier(models, eps=eps, dt=dt)
-    scene = build_scene()
-    m = scene.model
-    d = mujoco.MjData(m)
-    scene.reset(d)
-    t0 = time.perf_counter()
-    for _ in range(2000):
-        mujoco.mj_step(m, d)
-    bare_step_s = (time.perf_counter() - t0) / 2000
+    from carefulness.robot.liquid import LiquidParams
+
+    bare_step_s = {}
+    for fill, liquid in (("empty", None), ("full", LiquidParams())):
+        scene = build_scene(liquid=liquid)
+        m = scene.model
+        d = mujoco.MjData(m)
+        scene.reset(d)
+        t0 = time.perf_counter()
+        for _ in range(2000):
+            mujoco.mj_step(m, d)
+        bare_step_s[fill] = (time.perf_counter() - t0) / 2000
+    bare_step_s["half"] = bare_step_s["full"]
     task = TaskParams()
     rows = []
     for key, x, xd, cond in _trials(trials, n_trials, seed):
@@ -84,31 +97,36 @@ def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: i
             clf.step(a, b)
         t_clf = time.perf_counter() - t0
         mode = "careful" if clf.beliefs[1] >= clf.beliefs[0] else "not_careful"
+        fill = cond if cond in FILL_LEVELS else "empty"
         t0 = time.perf_counter()
-        res = simulate_pick_place(CAREFUL if mode == "careful" else NOT_CAREFUL, FILL_LEVELS[cond],
+        res = simulate_pick_place(CAREFUL if mode == "careful" else NOT_CAREFUL, FILL_LEVELS[fill],
                                   DEFAULT_CUP_POS, DEFAULT_PLACE_POS, task_params=task, with_track=False)
         t_total = time.perf_counter() - t0
-        ctrl = res.controller_time_s
-        phys = res.physics_time_s
-        n_phys = int(round(res.completion_time_s / 0.001))
+        ctrl, phys = res.controller_time_s, res.physics_time_s
         rows.append({
-            "trial": key, "mode": mode, "fill": cond, "capture_steps": int(x.size), "physics_steps": n_phys,
+            "trial": key, "mode": mode, "fill": fill, "capture_steps": int(x.size), "physics_steps": res.n_steps,
             "classifier_s": t_clf, "controller_s": ctrl, "physics_s": phys,
             "robot_total_s": t_total, "other_s": t_total - ctrl - phys,
-            "baseline_bare_mj_step_s": bare_step_s * n_phys,
+            "baseline_bare_mj_step_s": bare_step_s[fill] * res.n_steps,
+            "control_median_us": res.control_median_us, "mj_step_median_us": res.physics_median_us,
+            "qp_proxsuite_share": res.qp_proxsuite_steps / res.n_steps,
         })
-    med = {k: float(np.median([r[k] for r in rows])) for k in
-           ("classifier_s", "controller_s", "physics_s", "robot_total_s", "other_s", "baseline_bare_mj_step_s")}
+    parts = ("classifier_s", "controller_s", "physics_s", "robot_total_s", "other_s", "baseline_bare_mj_step_s")
+    med = {k: float(np.median([r[k] for r in rows])) for k in parts}
     total = med["classifier_s"] + med["robot_total_s"]
     return {
         "what": "per-trial cost of replay: classifier (streaming, capture rate), controller (Pinocchio + QP, 1 kHz), "
-                "physics (mj_step, 1 kHz); medians over trials",
+                "physics (mj_step, 1 kHz), other (the simulation loop's bookkeeping); medians over trials",
         "n_trials": len(rows),
         "median_per_trial_s": med,
         "share_of_trial": {k: med[k] / total for k in ("classifier_s", "controller_s", "physics_s", "other_s")},
-        "ratio_to_bare_mj_step": {k: med[k] / med["baseline_bare_mj_step_s"]
-                                  for k in ("controller_s", "physics_s", "robot_total_s")},
-        "baseline": {"bare_mj_step_us": bare_step_s * 1e6},
+        # per trial, then the median: the trial's own mj_step calls are the bare physics of the same task
+        "ratio_to_physics_of_same_task": {
+            k: float(np.median([r[k] / r["physics_s"] for r in rows])) for k in ("controller_s", "other_s", "robot_total_s")},
+        "ratio_to_bare_mj_step": {
+            k: float(np.median([r[k] / r["baseline_bare_mj_step_s"] for r in rows]))
+            for k in ("controller_s", "physics_s", "robot_total_s")},
+        "baseline": {"bare_mj_step_us": {k: v * 1e6 for k, v in bare_step_s.items() if k != "half"}},
         "rows": rows,
         "machine": {"python": platform.python_version()},
     }

@@ -128,3 +128,33 @@ def replay(
     cfg = load_config(config, None)
     _done(run(models=_load_models(models), trials=trials, n_trials=n_trials, eps=float(get(cfg, "classifier.eps")),
               dt=float(get(cfg, "classifier.dt"))), json_out)
+
+
+@app.command("workflow")
+def workflow(
+    json_out: JsonOpt,
+    scale: Annotated[Optional[list[int]], typer.Option(
+        "--scale", help="Cohort scales to time (repeat): every participant k times. Default: 1 and 4.")] = None,
+    cores: Annotated[int, typer.Option(help="Cores snakemake may use.")] = 2,
+    keep: Annotated[Optional[Path], typer.Option(help="Move each scale's results folder here (<keep>/x<k>).")] = None,
+) -> None:
+    """The whole workflow from an empty results folder, and a no-op rerun, per cohort scale (run in the repository)."""
+    from carefulness.bench.workflow import run
+
+    _done(run(scales=tuple(scale or (1, 4)), cores=cores, keep=keep), json_out)
+
+
+@app.command("table")
+def table(
+    folder: Annotated[Path, typer.Option(help="The folder of the bench JSON files.")] = Path("bench/results"),
+    readme: Annotated[Path, typer.Option(help="The README whose table is rewritten.")] = Path("README.md"),
+    check: Annotated[bool, typer.Option("--check", help="Only check that the README holds the table; exit 1 if not.")] = False,
+) -> None:
+    """Rewrite the README's benchmark table from the bench JSON files (between its markers)."""
+    from carefulness.bench.table import update_readme
+
+    ok = update_readme(readme, folder, check=check)
+    if check and not ok:
+        echo(f"{readme}: the benchmark table differs from {folder}/*.json; run `carefulness bench table`")
+        raise typer.Exit(1)
+    echo(f"{readme}")

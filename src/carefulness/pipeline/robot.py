@@ -9,6 +9,7 @@ beliefs and the robot on one timeline) and one outcome row per trial.
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -92,8 +93,10 @@ def robot_participant(
             task = str(steps["task"][0])
             final_xy = np.array([steps["px"][-1], steps["py"][-1]])
             cup = cup_position(final_xy, task, cfg)
+            t0 = time.perf_counter()
             res = simulate_pick_place(modes[mode], FILL_LEVELS[fill], cup, place, task_params=task_params,
                                       record_every=record_every, with_track=True)
+            t_sim = time.perf_counter() - t0
             t_end = float(steps["t"][-1])
             record_trial(
                 rrd_dir / o / c / f"{t}.rrd",
@@ -103,9 +106,13 @@ def robot_participant(
                 synthetic=bool(steps["synthetic"][0]),
                 robot=RobotTrack.from_track(res.track, time_offset_s=t_end) if res.track is not None else None,
             )
+            t_rec = time.perf_counter() - t0 - t_sim
             summary = res.summary()
+            # the per-trial split of the stage's time (wall clock; the job's log, not an output)
             bar.advance(f"{p}/{o}/{c}/{t}: {mode}, spilled {res.spilled_fraction:.2f}, "
-                        f"QP median {res.qp_median_us:.0f} us, p99 {res.qp_p99_us:.0f} us, {res.wall_time_s:.2f} s")
+                        f"control median {res.control_median_us:.0f} us (mj_step {res.physics_median_us:.0f} us), "
+                        f"simulation {t_sim:.2f} s (controller {res.controller_time_s:.2f}, physics "
+                        f"{res.physics_time_s:.2f}), recording {t_rec:.2f} s")
             rows.append(
                 {
                     "participant": p, "object": o, "condition": c, "trial": t, "task": task,
