@@ -24,10 +24,10 @@ from typing import Any
 
 from carefulness.errors import CarefulnessError
 
-__all__ = ["run"]
+__all__ = ["per_rule_times", "run", "scaled_cohort"]
 
 
-def _cohort(src: Path, dst: Path, scale: int) -> int:
+def scaled_cohort(src: Path, dst: Path, scale: int) -> int:
     """The logs of ``src`` in ``dst``, every participant ``scale`` times; returns the number of participants."""
     dst.mkdir(parents=True)
     lines = (src / "participants.tsv").read_text(encoding="utf-8").splitlines()
@@ -46,7 +46,7 @@ def _cohort(src: Path, dst: Path, scale: int) -> int:
     return len(out) - 1
 
 
-def _per_rule(benchmarks: Path) -> dict[str, dict[str, float]]:
+def per_rule_times(benchmarks: Path) -> dict[str, dict[str, float]]:
     """Summed wall ``s`` and ``cpu_time`` [s] and the number of jobs per rule, from the benchmark files."""
     out: dict[str, dict[str, float]] = defaultdict(lambda: {"jobs": 0, "wall_s": 0.0, "cpu_s": 0.0})
     for f in sorted(benchmarks.rglob("*.tsv")):
@@ -86,7 +86,7 @@ def run(repo: Path | None = None, scales: tuple[int, ...] = (1, 4), cores: int =
         for k in scales:
             base = Path(tmp) / f"x{k}"
             logs, results = base / "logs", base / "results"
-            n = _cohort(repo / "logs", logs, k)
+            n = scaled_cohort(repo / "logs", logs, k)
             load0 = os.getloadavg()
             clean_s, proc = _snakemake(repo, logs, results, cores)
             if proc.returncode != 0:
@@ -94,7 +94,7 @@ def run(repo: Path | None = None, scales: tuple[int, ...] = (1, 4), cores: int =
             noop_s, proc = _snakemake(repo, logs, results, cores)
             if proc.returncode != 0:
                 raise CarefulnessError(f"{repo}: the no-op rerun failed at scale {k}: {proc.stderr[-2000:]}")
-            rules = _per_rule(results / "benchmarks")
+            rules = per_rule_times(results / "benchmarks")
             out["scales"][str(k)] = {
                 "participants": n, "clean_s": round(clean_s, 1), "noop_s": round(noop_s, 2),
                 "job_wall_s": round(sum(r["wall_s"] for r in rules.values()), 1),

@@ -158,3 +158,19 @@ def table(
         echo(f"{readme}: the benchmark table differs from {folder}/*.json; run `carefulness bench table`")
         raise typer.Exit(1)
     echo(f"{readme}")
+
+
+@app.command("outcomes")
+def outcomes(
+    json_out: JsonOpt,
+    before: Annotated[Path, typer.Option(help="The robot outcome table before (results/report/robot_outcomes.csv).")],
+    after: Annotated[Path, typer.Option(help="The robot outcome table after.")],
+) -> None:
+    """Compare two robot outcome tables trial by trial within the stated tolerances; exit 1 if they differ."""
+    from carefulness.bench.outcomes import compare
+
+    result = compare(before, after)
+    _done(result, json_out)
+    if not result["ok"]:
+        echo("\n".join(result["failures"]))
+        raise typer.Exit(1)

@@ -1,0 +1,33 @@
+"""Tests of carefulness.bench.workflow: the cohort scaling and the per-rule split (no workflow run here)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from carefulness.bench.workflow import per_rule_times, scaled_cohort
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_a_scaled_cohort_repeats_every_participant_under_new_ids(tmp_path):
+    n = scaled_cohort(REPO / "logs", tmp_path / "logs", 2)
+    rows = (tmp_path / "logs" / "participants.tsv").read_text(encoding="utf-8").splitlines()[1:]
+    original = (REPO / "logs" / "participants.tsv").read_text(encoding="utf-8").splitlines()[1:]
+    assert n == len(rows) == 2 * len(original)
+    ids = [r.split("\t")[0] for r in rows]
+    assert len(set(ids)) == n and all((tmp_path / "logs" / i).is_dir() for i in ids)
+    first = original[0].split("\t")[0]
+    assert f"{first}x2" in ids
+    assert sorted(p.name for p in (tmp_path / "logs" / f"{first}x2").rglob("*")) == sorted(
+        p.name for p in (REPO / "logs" / first).rglob("*"))
+
+
+def test_per_rule_sums_the_benchmark_files(tmp_path):
+    b = tmp_path / "benchmarks"
+    (b / "robot").mkdir(parents=True)
+    head = "s\th:m:s\tmax_rss\tmax_vms\tmax_uss\tmax_pss\tio_in\tio_out\tmean_load\tcpu_time\n"
+    (b / "robot" / "p01.tsv").write_text(head + "10.0\t0:00:10\t1\t1\t1\t1\t0\t0\t50\t8.0\n", encoding="utf-8")
+    (b / "robot" / "p02.tsv").write_text(head + "5.0\t0:00:05\t1\t1\t1\t1\t0\t0\t50\t4.5\n", encoding="utf-8")
+    (b / "fit.tsv").write_text(head + "2.0\t0:00:02\t1\t1\t1\t1\t0\t0\t50\t1.0\n", encoding="utf-8")
+    out = per_rule_times(b)
+    assert out == {"fit": {"jobs": 1, "wall_s": 2.0, "cpu_s": 1.0}, "robot": {"jobs": 2, "wall_s": 15.0, "cpu_s": 12.5}}
