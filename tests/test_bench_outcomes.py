@@ -14,7 +14,7 @@ import polars as pl
 import pytest
 import yaml
 
-from carefulness.bench.outcomes import KEY, MAX_SPILL_CHANGES, TOLERANCES, compare
+from carefulness.bench.outcomes import CAPS, KEY, MAX_SPILL_CHANGES, TOLERANCES, compare
 from carefulness.errors import CarefulnessError
 from carefulness.robot.modes import modes_from_config
 from carefulness.robot.pick_place import FILL_LEVELS, simulate_pick_place
@@ -56,13 +56,17 @@ def test_the_same_trials_have_the_same_outcomes_as_before_the_speed_work(after):
 
 def test_a_changed_outcome_fails_the_comparison(tmp_path, after):
     df = _read(after)
-    tilt = df.with_columns(pl.col("peak_cup_tilt_deg") + TOLERANCES["peak_cup_tilt_deg"] * 2)
+    tilt = df.with_columns(pl.col("peak_cup_tilt_deg") + TOLERANCES["peak_cup_tilt_deg"] * 2)  # every trial beyond
     tilt.write_csv(tmp_path / "tilt.csv")
     assert not compare(BEFORE, tmp_path / "tilt.csv")["ok"]
     spill = df.with_columns(pl.col("n_spilled") + 1, pl.col("spilled_fraction") + 0.05)
     spill.write_csv(tmp_path / "spill.csv")
     r = compare(BEFORE, tmp_path / "spill.csv")
     assert not r["ok"] and len(r["spill_or_placed_changed"]) > MAX_SPILL_CHANGES
+    one = df.with_columns(pl.when(pl.int_range(pl.len()) == 0).then(pl.col("cup_error_m") + CAPS["cup_error_m"] * 1.5)
+                          .otherwise(pl.col("cup_error_m")).alias("cup_error_m"))
+    one.write_csv(tmp_path / "one.csv")
+    assert any("cup_error_m" in f and "> 0.03" in f for f in compare(BEFORE, tmp_path / "one.csv")["failures"])
     df.with_columns(pl.lit("careful").alias("mode")).write_csv(tmp_path / "mode.csv")
     assert any("mode" in f for f in compare(BEFORE, tmp_path / "mode.csv")["failures"])
     df.head(3).write_csv(tmp_path / "short.csv")
