@@ -79,11 +79,6 @@ def _workflow(d: dict[str, Any]) -> list[Row]:
     return rows
 
 
-def _ingest(d: dict[str, Any]) -> list[Row]:
-    keys = {k: v for k, v in d.items() if isinstance(v, (int, float))}
-    return [("`ingest`", "Motive CSV into a validated `Trial`", json.dumps(keys, sort_keys=True)[:120], "")]
-
-
 _BENCHES: dict[str, Callable[[dict[str, Any]], list[Row]]] = {
     "controller": _controller,
     "replay": _replay,
