@@ -88,9 +88,11 @@ _BENCHES: dict[str, Callable[[dict[str, Any]], list[Row]]] = {
 
 def _machine(d: dict[str, Any]) -> str:
     m = d.get("machine", {})
-    load = m.get("load_average") or m.get("load_average_start")
-    return (f"{m.get('cpu', '?')}, {m.get('cores', '?')} cores, load average {load} at the start, "
-            f"{m.get('date_utc', '?')}")
+    if "load_average_start" in m:
+        load = f"load average (1, 5, 15 min) {[round(x, 1) for x in m['load_average_start']]} at the start"
+    else:
+        load = f"load average {m.get('load_average')} at the end"
+    return f"{m.get('cpu', '?')}, {m.get('cores', '?')} cores, {load}, {m.get('date_utc', '?')}"
 
 
 def render(folder: Path) -> str:
