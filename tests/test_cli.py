@@ -95,7 +95,7 @@ COMMANDS = (
     "ingest", "inspect", "export", "synth", "robot demo",
     "stage ingest", "stage kinematics", "stage collect", "stage fold-data", "stage fit", "stage replay",
     "stage robot", "stage fig2", "stage fig4", "stage reality", "stage report-classifiers", "stage report-robot",
-    "stage summary", "bench classifier", "bench replay", "readme-results",
+    "stage summary", "bench classifier", "bench replay", "bench outcomes", "bench table", "readme-results",
 )
 
 
@@ -130,6 +130,9 @@ def _stage_cases(f: dict[str, Path]) -> dict[str, tuple[tuple[object, ...], Path
                                                      "--rrd-dir", out / "rrd", "--outcomes", out / "o.parquet",
                                                      *cfg), src)
         cases[f"stage-fig2-{kind}"] = (("stage", "fig2", "--summary", src, "-o", out / "fig2", *cfg), src)
+        cases[f"bench-outcomes-before-{kind}"] = (("bench", "outcomes", "--json", out / "b.json", "--before", src,
+                                                   "--after", src), src)
+        cases[f"bench-table-readme-{kind}"] = (("bench", "table", "--readme", src, "--folder", out), src)
         cases[f"stage-fig4-{kind}"] = (("stage", "fig4", "--trials", src, "--summary", src, "--models", f["models"],
                                         "-o", out / "fig4", *cfg), src)
         cases[f"stage-reality-{kind}"] = (("stage", "reality", "--summary", src, "-o", out / "reality.csv",
@@ -194,7 +197,7 @@ CASES = sorted(_stage_cases({k: Path(k) for k in _NAMES}))
 
 
 #: Commands that read no input file (they generate their own data): no missing-input case for them.
-NO_INPUT = {"bench ingest", "bench lasa", "bench controller"}
+NO_INPUT = {"bench ingest", "bench lasa", "bench controller", "bench workflow"}
 
 
 def test_the_cases_cover_every_command(capsys: pytest.CaptureFixture[str]) -> None:

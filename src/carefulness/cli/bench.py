@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import platform
 from enum import Enum
 from pathlib import Path
 from typing import Annotated, Any, Optional
@@ -37,8 +36,9 @@ def parse_k(value: str) -> int | str:
 
 
 def _done(payload: dict[str, Any], out: Path) -> None:
-    payload.setdefault("machine", {})
-    payload["machine"].update({"python": platform.python_version(), "platform": platform.platform()})
+    from carefulness.bench.machine import machine_facts
+
+    payload["machine"] = machine_facts() | payload.get("machine", {})
     write_json(out, payload)
     echo(f"{out}")
 
@@ -86,13 +86,14 @@ def lasa(
 @app.command("controller")
 def controller(
     json_out: JsonOpt,
-    n_steps: Annotated[int, typer.Option(help="Control steps timed.")] = 5000,
-    seed: Annotated[int, typer.Option(help="Seed of the random states.")] = 0,
+    n_steps: Annotated[int, typer.Option(help="Control steps of the random-target stress run.")] = 5000,
+    seed: Annotated[int, typer.Option(help="Seed of the random targets.")] = 0,
+    repeats: Annotated[int, typer.Option(help="Rounds (the median is reported, with the spread).")] = 3,
 ) -> None:
-    """One QP control step (Pinocchio terms + ProxSuite) and the simulation's real-time factor."""
+    """One control step (Pinocchio terms + the 7-variable QP) in the pick and place, against mj_step."""
     from carefulness.bench.controller import run
 
-    _done(run(n_steps=n_steps, seed=seed), json_out)
+    _done(run(n_steps=n_steps, seed=seed, repeats=repeats), json_out)
 
 
 @app.command("classifier")
@@ -132,3 +133,49 @@ def replay(
     models, hp = _fold(fold)
     _done(run(models=models, trials=trials, n_trials=n_trials, eps=hp.eps,
               dt=float(get(cfg, "classifier.dt"))), json_out)
+
+
+@app.command("workflow")
+def workflow(
+    json_out: JsonOpt,
+    scale: Annotated[Optional[list[int]], typer.Option(
+        "--scale", help="Cohort scales to time (repeat): every participant k times. Default: 1 and 4.")] = None,
+    cores: Annotated[int, typer.Option(help="Cores snakemake may use.")] = 2,
+    keep: Annotated[Optional[Path], typer.Option(help="Move each scale's results folder here (<keep>/x<k>).")] = None,
+) -> None:
+    """The whole workflow from an empty results folder, and a no-op rerun, per cohort scale (run in the repository)."""
+    from carefulness.bench.workflow import run
+
+    _done(run(scales=tuple(scale or (1, 4)), cores=cores, keep=keep), json_out)
+
+
+@app.command("table")
+def table(
+    folder: Annotated[Path, typer.Option(help="The folder of the bench JSON files.")] = Path("bench/results"),
+    readme: Annotated[Path, typer.Option(help="The README whose table is rewritten.")] = Path("README.md"),
+    check: Annotated[bool, typer.Option("--check", help="Only check that the README holds the table; exit 1 if not.")] = False,
+) -> None:
+    """Rewrite the README's benchmark table from the bench JSON files (between its markers)."""
+    from carefulness.bench.table import update_readme
+
+    ok = update_readme(readme, folder, check=check)
+    if check and not ok:
+        echo(f"{readme}: the benchmark table differs from {folder}/*.json; run `carefulness bench table`")
+        raise typer.Exit(1)
+    echo(f"{readme}")
+
+
+@app.command("outcomes")
+def outcomes(
+    json_out: JsonOpt,
+    before: Annotated[Path, typer.Option(help="The robot outcome table before (results/report/robot_outcomes.csv).")],
+    after: Annotated[Path, typer.Option(help="The robot outcome table after.")],
+) -> None:
+    """Compare two robot outcome tables trial by trial within the stated tolerances; exit 1 if they differ."""
+    from carefulness.bench.outcomes import compare
+
+    result = compare(before, after)
+    _done(result, json_out)
+    if not result["ok"]:
+        echo("\n".join(result["failures"]))
+        raise typer.Exit(1)
