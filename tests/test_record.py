@@ -12,7 +12,9 @@ import polars as pl
 import pytest
 
 from carefulness.record import (
+    CLASSIFIER_COLORS,
     COLORS,
+    ObjectShape,
     RobotTrack,
     application_id_for,
     compare_rrd,
@@ -26,11 +28,7 @@ from carefulness.record import (
 KEY = "p01/red_cup/full/3"
 N = 150
 
-BASE_ENTITIES = {
-    "/info", "/log", "/capture/path", "/capture/point", "/plots/x",
-    "/plots/xdot/measured", "/plots/xdot/f_careful", "/plots/xdot/f_not_careful",
-    "/plots/belief/paper_careful", "/plots/belief/paper_not_careful",
-}
+BASE_ENTITIES = {"/info", "/log", "/capture/path", "/capture/point", "/plots/x", "/plots/xdot", "/plots/belief"}
 
 
 def make_steps(n: int = N, optional: bool = True) -> pl.DataFrame:
@@ -59,24 +57,30 @@ DECISIONS = {
 
 
 def make_robot(n_t: int = 40) -> RobotTrack:
+    """Two links and a two-body gripper group; the cup at the origin; 5 of 20 drops out of the cup from step 30."""
     rng = np.random.default_rng(0)
-    quat = np.tile([0.0, 0.0, 0.0, 1.0], (n_t, 3, 1))
+    quat = np.tile([0.0, 0.0, 0.0, 1.0], (n_t, 4, 1))
+    liquid = rng.uniform(-0.02, 0.02, size=(n_t, 20, 3))
+    liquid[30:, :5] += np.array([0.5, 0.0, -0.3])
     return RobotTrack(
         t=np.arange(n_t) * 0.01,
-        body_names=["link_1", "link_2", "gripper"],
-        body_pos=rng.normal(size=(n_t, 3, 3)),
+        body_names=["link_1", "link_2", "gripper/base", "gripper/finger"],
+        body_pos=rng.normal(size=(n_t, 4, 3)),
         body_quat=quat,
         shapes=[
             [("box", (0.05, 0.05, 0.1), (0.0, 0.0, 0.1))],
             [("sphere", (0.06,), (0.0, 0.0, 0.0)), ("capsule", (0.04, 0.15), (0.0, 0.0, 0.2), (0.0, 0.0, 0.0, 1.0))],
+            [("box", (0.03, 0.03, 0.03), (0.0, 0.0, 0.0))],
+            [("box", (0.01, 0.01, 0.04), (0.0, 0.0, 0.05))],
         ],
-        cup_pos=rng.normal(size=(n_t, 3)),
+        cup_pos=np.zeros((n_t, 3)),
         cup_quat=quat[:, 0],
         joint_torque=rng.normal(size=(n_t, 7)),
         gripper_tilt_deg=np.linspace(0.0, 12.0, n_t),
-        liquid=rng.normal(size=(n_t, 20, 3)),
+        liquid=liquid,
         time_offset_s=2.0,
         liquid_radius=0.005,
+        fill=0.9,
     )
 
 
@@ -102,13 +106,12 @@ def robot_rrd(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 def test_verifies_and_has_entities(rrd: Path) -> None:
     entities = set(verify_rrd(rrd))
-    expected = BASE_ENTITIES | {
-        "/plots/belief/llr_careful", "/plots/belief/baseline_careful",
-        "/plots/belief/decision/paper", "/plots/belief/decision/llr",
-    }
-    assert expected <= entities
+    assert BASE_ENTITIES | {"/plots/belief/decision/paper", "/plots/belief/decision/llr"} <= entities
     assert "/plots/belief/decision/baseline" not in entities  # undecided: no marker
-    assert len(entities - {"/__properties"}) <= 20
+    assert len(entities - {"/__properties"}) <= 10  # few entities: each chunk costs kilobytes
+    (names,) = chunks_of(rrd, "/plots/belief", "SeriesLines:names")
+    assert names.column("SeriesLines:names").to_pylist() == [["paper P(careful)", "llr P(careful)",
+                                                               "baseline P(careful)"]]
     assert not any(p.name.endswith(".tmp.rrd") for p in rrd.parent.iterdir())
 
 
@@ -123,13 +126,16 @@ def test_ids_and_blueprint(rrd: Path) -> None:
     assert bp.application_id == store.application_id
     bp_entities = {c.entity_path for c in reader.store(store=bp).stream()}
     assert "/viewport" in bp_entities and "/time_panel" in bp_entities
-    assert sum(e.startswith("/view/") and e.count("/") == 2 for e in bp_entities) >= 5
+    assert sum(e.startswith("/view/") and e.count("/") == 2 for e in bp_entities) == 6  # no robot: 6 views
 
 
 def test_scalar_values_and_timelines_round_trip(rrd: Path) -> None:
     steps = make_steps()
     (rb,) = chunks_of(rrd, "/plots/x", "Scalars:scalars")
     values = np.array([v[0] for v in rb.column("Scalars:scalars").to_pylist()])
+    (xd,) = chunks_of(rrd, "/plots/xdot", "Scalars:scalars")
+    np.testing.assert_array_equal(np.array(xd.column("Scalars:scalars").to_pylist()),
+                                  np.stack([steps["xdot"], steps["f_careful"], steps["f_not_careful"]], axis=1))
     np.testing.assert_array_equal(values, steps["x"].to_numpy())
     time_ns = rb.column("time").cast("int64").to_numpy()
     np.testing.assert_allclose(time_ns * 1e-9, steps["t"].to_numpy(), atol=1e-9)
@@ -144,12 +150,17 @@ def test_point_coloured_by_leader_and_decision_markers(rrd: Path) -> None:
     b_c = steps["b_careful"].to_numpy()
     assert colors[-1] == rgb(COLORS["careful"]) and b_c[-1] > 0.5
     assert colors[0] == rgb(COLORS["not_careful"]) and b_c[0] < 0.5
+    # One marker per decided classifier, in its own colour, at its P(careful) then.
     (paper,) = chunks_of(rrd, "/plots/belief/decision/paper", "Scalars:scalars")
     assert paper.column("frame").to_pylist() == [45]
     assert paper.column("time").cast("int64").to_pylist()[0] == pytest.approx(40 / 120 * 1e9, abs=1)
     assert paper.column("Scalars:scalars").to_pylist() == [[b_c[40]]]
+    assert paper.column("SeriesPoints:colors").to_pylist() == [[rgb(CLASSIFIER_COLORS["paper"])]]
+    assert paper.column("SeriesPoints:names").to_pylist()[0][0].startswith("paper decides careful (P(careful) 0.")
     (llr,) = chunks_of(rrd, "/plots/belief/decision/llr", "Scalars:scalars")
     assert llr.column("time").cast("int64").to_pylist()[0] == pytest.approx(25 / 120 * 1e9, abs=1)
+    assert llr.column("Scalars:scalars").to_pylist() == [[pytest.approx(0.5 + 0.49 * 25 / (N - 1))]]
+    assert llr.column("SeriesPoints:colors").to_pylist() == [[rgb(CLASSIFIER_COLORS["llr"])]]
 
 
 def test_synthetic_note(rrd: Path, robot_rrd: Path) -> None:
@@ -158,6 +169,7 @@ def test_synthetic_note(rrd: Path, robot_rrd: Path) -> None:
     (log,) = chunks_of(rrd, "/log", "TextLog:text")
     texts = [t[0] for t in log.column("TextLog:text").to_pylist()]
     assert texts[0].startswith("Synthetic data") and any("paper decides careful at step 45" in t for t in texts)
+    assert any("P(careful) = " in t for t in texts)
     (doc2,) = chunks_of(robot_rrd, "/info", "TextDocument:text")
     assert "synthetic" not in doc2.column("TextDocument:text").to_pylist()[0][0].lower()
 
@@ -179,21 +191,83 @@ def test_rewrite_is_same_data(rrd: Path, tmp_path: Path) -> None:
 def test_robot_track(robot_rrd: Path) -> None:
     robot = make_robot()
     entities = set(verify_rrd(robot_rrd))
-    assert {"/robot/bodies/link_1", "/robot/bodies/link_2", "/robot/bodies/gripper", "/robot/cup",
-            "/robot/liquid", "/plots/robot/torque", "/plots/robot/tilt"} <= entities
-    assert "/plots/belief/llr_careful" not in entities
-    (tr,) = chunks_of(robot_rrd, "/robot/bodies/link_2", "Transform3D:translation")
-    np.testing.assert_allclose(np.array([v[0] for v in tr.column("Transform3D:translation").to_pylist()]),
-                               robot.body_pos[:, 1], rtol=1e-6)
-    np.testing.assert_allclose(tr.column("time").cast("int64").to_numpy() * 1e-9, robot.t + 2.0, atol=1e-9)
-    assert chunks_of(robot_rrd, "/robot/bodies/link_2", "Capsules3D:lengths")
-    assert chunks_of(robot_rrd, "/robot/bodies/link_2", "Ellipsoids3D:half_sizes")
+    assert {"/robot/links", "/robot/gripper", "/robot/gripper/shapes", "/robot/object", "/robot/object/cup",
+            "/robot/object/water", "/robot/water_surface", "/robot/spilled", "/plots/robot/torque",
+            "/plots/robot/tilt"} <= entities
+    # The links: each shape's pose per row, posed from time 0 (the first sample again at 0, before the offset).
+    (caps,) = chunks_of(robot_rrd, "/robot/links", "Capsules3D:translations")
+    t_ns = caps.column("time").cast("int64").to_numpy()
+    np.testing.assert_allclose(t_ns * 1e-9, np.concatenate([[0.0], robot.t + 2.0]), atol=1e-9)
+    ends = np.array([v[0] for v in caps.column("Capsules3D:translations").to_pylist()])
+    np.testing.assert_allclose(ends[1:], robot.body_pos[:, 1] + [0.0, 0.0, 0.2 - 0.15], atol=1e-6)
+    np.testing.assert_allclose(ends[0], ends[1])
+    (boxes,) = chunks_of(robot_rrd, "/robot/links", "Boxes3D:centers")
+    np.testing.assert_allclose(np.array([v[0] for v in boxes.column("Boxes3D:centers").to_pylist()])[1:],
+                               robot.body_pos[:, 0] + [0.0, 0.0, 0.1], atol=1e-6)
+    assert chunks_of(robot_rrd, "/robot/links", "Ellipsoids3D:half_sizes")
+    # The gripper group: its first body's pose per row, its shapes in that frame.
+    (grip,) = chunks_of(robot_rrd, "/robot/gripper", "Transform3D:translation")
+    np.testing.assert_allclose(np.array(grip.column("Transform3D:translation").to_pylist())[1:, 0],
+                               robot.body_pos[:, 2], rtol=1e-6)
+    (fingers,) = chunks_of(robot_rrd, "/robot/gripper/shapes", "Boxes3D:centers")
+    rel = np.array([v[1] for v in fingers.column("Boxes3D:centers").to_pylist()])
+    assert rel.shape[0] <= robot.t.shape[0] + 1
+    np.testing.assert_allclose(rel[0], robot.body_pos[0, 3] - robot.body_pos[0, 2] + [0.0, 0.0, 0.05], atol=1e-6)
+    # Torques: 7 per row from the robot's start, plus an empty row at time 0 (the plot spans the whole trial).
     (tau,) = chunks_of(robot_rrd, "/plots/robot/torque", "Scalars:scalars")
-    np.testing.assert_allclose(np.array(tau.column("Scalars:scalars").to_pylist()), robot.joint_torque)
-    (liq,) = chunks_of(robot_rrd, "/robot/liquid", "Points3D:positions")
-    assert [len(v) for v in liq.column("Points3D:positions").to_pylist()] == [20] * 40
-    (radii,) = chunks_of(robot_rrd, "/robot/liquid", "Points3D:radii")
-    assert radii.column("Points3D:radii").to_pylist() == [[pytest.approx(0.005)]]  # the track's own radius
+    rows = sorted(zip(tau.column("time").cast("int64").to_pylist(), tau.column("Scalars:scalars").to_pylist()))
+    assert rows[0] == (0, [])
+    np.testing.assert_allclose(np.array([v for _, v in rows[1:]]), robot.joint_torque)
+    # The water: full (0.9 of the vessel) until 5 of 20 drops leave the cup at step 30; they show as spilled.
+    (water,) = chunks_of(robot_rrd, "/robot/object/water", "Cylinders3D:lengths")
+    depth = [v[0] for v in water.column("Cylinders3D:lengths").to_pylist()]
+    lo, hi = ObjectShape(name="x", shape="cup", color=(0, 0, 0), radius=0.039, height=0.1).vessel
+    assert depth[0] == pytest.approx(0.9 * (hi - lo), rel=1e-5)
+    assert depth[-1] == pytest.approx(0.9 * 0.75 * (hi - lo), rel=1e-5) and len(depth) == 2
+    (spilled,) = chunks_of(robot_rrd, "/robot/spilled", "Points3D:positions")
+    assert [len(v) for v in spilled.column("Points3D:positions").to_pylist()] == [5] * 10
+    (radii,) = chunks_of(robot_rrd, "/robot/spilled", "Points3D:radii")
+    assert radii.column("Points3D:radii").to_pylist()[0] == [pytest.approx(0.005)] * 5  # the track's own radius
+
+
+def test_objects_drawn_as_themselves(tmp_path: Path) -> None:
+    flute = ObjectShape(name="champagne", shape="flute", color=(230, 230, 200, 90), radius=0.035, height=0.22,
+                        stem_height=0.11, foot_radius=0.035)
+    mug = ObjectShape(name="blue-mug", shape="mug", color=(30, 60, 200), radius=0.041, height=0.095, handle=0.03)
+    assert mug.color == (30, 60, 200, 255) and flute.vessel == (0.11, 0.22)
+    for obj, parts in ((flute, {"/robot/object/flute"}), (mug, {"/robot/object/mug", "/robot/object/mug_1"})):
+        path = tmp_path / f"{obj.name}.rrd"
+        record_trial(path, trial_key=KEY, steps=make_steps(), decisions=DECISIONS, synthetic=False,
+                     robot=make_robot(), obj=obj)
+        assert parts <= set(verify_rrd(path))
+        (cyl,) = chunks_of(path, f"/robot/object/{obj.shape}", "Cylinders3D:radii")
+        assert cyl.column("Cylinders3D:radii").to_pylist()[0][0] == pytest.approx(obj.radius)
+    (stem,) = chunks_of(tmp_path / "champagne.rrd", "/robot/object/flute", "Cylinders3D:lengths")
+    assert len(stem.column("Cylinders3D:lengths").to_pylist()[0]) == 3  # bowl, stem, foot
+    with pytest.raises(ValueError, match="shape"):
+        ObjectShape(name="x", shape="bottle", color=(0, 0, 0), radius=0.1, height=0.1)
+    with pytest.raises(ValueError, match="flute"):
+        ObjectShape(name="x", shape="flute", color=(0, 0, 0), radius=0.1, height=0.1)
+    assert ObjectShape.from_config("red-cup", {"shape": "cup", "color": [200, 0, 0, 100], "radius": 0.045,
+                                               "height": 0.12}).color == (200, 0, 0, 100)
+
+
+def test_size_of_a_trial_recording(tmp_path: Path) -> None:
+    # 250 robot rows of 21 bodies and a 170-step person: small because every column is sent once per entity.
+    n_t = 250
+    rng = np.random.default_rng(1)
+    names = [f"link{i}" for i in range(7)] + [f"gripper/b{i}" for i in range(14)]
+    quat = np.tile([0.0, 0.0, 0.0, 1.0], (n_t, 21, 1))
+    robot = RobotTrack(
+        t=np.arange(n_t) * 0.02, body_names=names, body_pos=rng.normal(size=(n_t, 21, 3)), body_quat=quat,
+        shapes=[[("capsule", (0.06, 0.1), (0.0, 0.0, 0.0))]] * 7 + [[("box", (0.01, 0.01, 0.01), (0.0, 0.0, 0.0))]] * 14,
+        cup_pos=rng.normal(size=(n_t, 3)), cup_quat=quat[:, 0], joint_torque=rng.normal(size=(n_t, 7)),
+        gripper_tilt_deg=rng.normal(size=n_t), liquid=np.zeros((n_t, 20, 3)), liquid_radius=0.005, fill=0.9,
+        time_offset_s=1.4)
+    robot.body_pos[:, 7:] = robot.body_pos[:, 7:8]  # the gripper moves rigidly
+    path = tmp_path / "big.rrd"
+    record_trial(path, trial_key=KEY, steps=make_steps(170), decisions=DECISIONS, synthetic=True, robot=robot)
+    assert path.stat().st_size < 300 * 1024
 
 
 def test_bad_inputs(tmp_path: Path) -> None:
@@ -223,13 +297,14 @@ def test_robot_runs_side_by_side(tmp_path: Path) -> None:
     record_robot_runs(path, runs, application_id="carefulness:robot_demo")
     entities = set(verify_rrd(path))
     for name in runs:
-        assert {f"/{name}/robot/bodies/link_1", f"/{name}/robot/cup", f"/{name}/robot/liquid",
+        assert {f"/{name}/robot/links", f"/{name}/robot/object", f"/{name}/robot/object/water",
                 f"/{name}/plots/torque", f"/{name}/plots/tilt"} <= entities
+    assert "/careful/robot/spilled" in entities and "/not_careful/robot/spilled" not in entities  # 30 steps: no spill
     assert not any(e.startswith(("/plots", "/robot", "/info")) for e in entities)
-    (tr,) = chunks_of(path, "/not_careful/robot/bodies/gripper", "Transform3D:translation")
-    np.testing.assert_allclose(np.array([v[0] for v in tr.column("Transform3D:translation").to_pylist()]),
+    (tr,) = chunks_of(path, "/not_careful/robot/gripper", "Transform3D:translation")
+    np.testing.assert_allclose(np.array(tr.column("Transform3D:translation").to_pylist())[1:, 0],
                                runs["not_careful"].body_pos[:, 2], rtol=1e-6)
-    np.testing.assert_allclose(tr.column("time").cast("int64").to_numpy() * 1e-9, runs["not_careful"].t + 2.0,
+    np.testing.assert_allclose(tr.column("time").cast("int64").to_numpy()[1:] * 1e-9, runs["not_careful"].t + 2.0,
                                atol=1e-9)
     from rerun.chunk import RrdReader
 
@@ -267,8 +342,8 @@ def test_the_robot_demo_recording_from_simulated_runs(tmp_path: Path) -> None:
     record_robot_runs(path, tracks, application_id="carefulness:robot_demo")
     assert path.stat().st_size > 10_000
     entities = set(verify_rrd(path))
-    assert {"/careful/robot/liquid", "/not_careful/robot/cup", "/careful/plots/torque"} <= entities
-    assert sum(e.startswith("/careful/robot/bodies/") for e in entities) == len(tr.body_names)
+    assert {"/careful/robot/links", "/careful/robot/gripper/shapes", "/not_careful/robot/object",
+            "/careful/plots/torque"} <= entities
 
 
 def test_record_never_imports_the_robot():

@@ -24,6 +24,11 @@ tasks:
   pick-place:
     body: cup
     target: [0.45, 0.0, 0.78]
+# ROS 2 bags (rosbag2, MCAP or SQLite3) are read by content like the other
+# formats: the tracked body is the /tf (or /tf_static) child frame named
+# `body` (tf2_msgs/TFMessage), unless `ros_topic` names a topic of
+# geometry_msgs/PoseStamped or TransformStamped messages, e.g.
+#   handover: {body: wrist, target: final, ros_topic: /mocap/wrist/pose}
 
 ingest:
   # Longest run of untracked frames that is interpolated [s]; longer = reject.
@@ -175,3 +180,16 @@ robot:
     # Mean speed of the move in around the cup [m/s] (a fast move in lets the
     # closing fingers push the cup away).
     fine_speed: 0.25
+
+# How each object (the <object> folder of logs/) is drawn in the recordings,
+# at the simulated cup's pose: shape "cup" (a cylinder), "flute" (a bowl on
+# a stem on a foot) or "mug" (a cylinder with a handle); colour RGBA 0-255
+# (alpha < 255 is see-through, so the water shows); real dimensions in
+# metres: radius (of the body or the bowl), height (overall), stem_height and
+# foot_radius (flute), handle (how far a mug's handle sticks out). The
+# simulated cup's physics is the same for every object.
+objects:
+  red-cup: {shape: cup, color: [205, 30, 35, 130], radius: 0.045, height: 0.12}
+  plastic-cup: {shape: cup, color: [225, 230, 240, 110], radius: 0.036, height: 0.095}
+  champagne: {shape: flute, color: [240, 225, 160, 100], radius: 0.034, height: 0.22, stem_height: 0.11, foot_radius: 0.035}
+  blue-mug: {shape: mug, color: [35, 70, 200, 170], radius: 0.041, height: 0.095, handle: 0.03}

@@ -117,12 +117,17 @@ COLORS: dict[str, tuple[int, int, int]] = {
     "careful": (255, 127, 14),
     "tie": (150, 150, 150),
 }
-#: Series colours of the other classifiers and of the measured / model velocities.
+#: RGB colour of each classifier: its belief series and its decision markers (not the labels' colours).
+CLASSIFIER_COLORS: dict[str, tuple[int, int, int]] = {
+    "paper": (148, 103, 189),
+    "llr": (44, 160, 44),
+    "baseline": (140, 86, 75),
+}
+_COLOR_NAMES = {"paper": "purple", "llr": "green", "baseline": "brown"}
+#: Series colours of the distance and of the measured velocity.
 _SERIES_COLORS: dict[str, tuple[int, int, int]] = {
     "x": (60, 60, 60),
     "measured": (60, 60, 60),
-    "llr": (44, 160, 44),
-    "baseline": (148, 103, 189),
 }
 #: Probability-of-careful column of each known classifier.
 _CLASSIFIER_COLUMNS: dict[str, str] = {
@@ -137,6 +142,12 @@ _REQUIRED_COLUMNS = (
 _APP_ID_BAD = re.compile(r"[^A-Za-z0-9_\- \[\]]")
 #: A valid Rerun application id (an entry name).
 _APP_ID_OK = re.compile(r"[A-Za-z0-9_\-: \[\]]+")
+#: Colour of the water in the cup and of the spilled drops (RGBA).
+WATER_COLOR = (40, 120, 230, 150)
+#: Poses that moved less than this are not sent again [m, and quaternion components].
+_POSE_TOL = 1e-5
+#: The same for the shapes of a group (the gripper's fingers in the gripper's frame, which jitter in contact).
+_GROUP_TOL = 1e-3
 
 #: One static shape of a robot body: ``(kind, size, offset)`` or
 #: ``(kind, size, offset, quat_xyzw)``, in the body frame, MuJoCo conventions:
@@ -145,6 +156,92 @@ _APP_ID_OK = re.compile(r"[A-Za-z0-9_\-: \[\]]+")
 #: centred on ``offset`` [m]; the optional quaternion rotates the shape in the
 #: body frame.
 Shape = tuple[Any, ...]
+
+#: Object shapes :class:`ObjectShape` draws.
+OBJECT_SHAPES = ("cup", "flute", "mug")
+
+
+@dataclass(frozen=True)
+class ObjectShape:
+    """How an object (a cup, a glass, a mug) looks: one entry of the config's ``objects:`` table.
+
+    Attributes:
+        name: the object's name (the ``<object>`` folder of ``logs/``).
+        shape: ``cup`` (a plain cylinder), ``flute`` (a bowl on a stem on a
+            foot: a champagne glass) or ``mug`` (a cylinder with a handle).
+        color: RGBA 0-255 (alpha < 255 draws it see-through, so the water shows).
+        radius: outer radius of the body (cup, mug) or of the bowl (flute) [m].
+        height: overall height from the base [m].
+        stem_height: flute only: height of the bowl's bottom above the base [m].
+        foot_radius: flute only: radius of the foot [m].
+        handle: mug only: how far the handle sticks out of the body [m].
+
+    All lengths in metres, in the object's frame: z up, the base at z = 0.
+    """
+
+    name: str
+    shape: str
+    color: tuple[int, int, int, int]
+    radius: float
+    height: float
+    stem_height: float = 0.0
+    foot_radius: float = 0.0
+    handle: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.shape not in OBJECT_SHAPES:
+            raise ValueError(f"object {self.name!r}: shape {self.shape!r} is not one of {', '.join(OBJECT_SHAPES)}")
+        if not (self.radius > 0 and self.height > 0):
+            raise ValueError(f"object {self.name!r}: radius and height must be positive [m]")
+        if self.shape == "flute" and not (0 < self.stem_height < self.height and self.foot_radius > 0):
+            raise ValueError(f"object {self.name!r}: a flute needs 0 < stem_height < height and a foot_radius [m]")
+        color = tuple(int(c) for c in self.color)
+        if len(color) == 3:
+            color = (*color, 255)
+        if len(color) != 4 or not all(0 <= c <= 255 for c in color):
+            raise ValueError(f"object {self.name!r}: color must be 3 or 4 integers in 0..255")
+        object.__setattr__(self, "color", color)
+
+    @classmethod
+    def from_config(cls, name: str, entry: Mapping[str, Any]) -> ObjectShape:
+        """One entry of the config's ``objects:`` table (keys as the attributes, lengths in m)."""
+        keys = ("shape", "color", "radius", "height", "stem_height", "foot_radius", "handle")
+        return cls(name=name, **{k: entry[k] for k in keys if k in entry})
+
+    @property
+    def vessel(self) -> tuple[float, float]:
+        """``(bottom, top)`` heights [m] of the part that holds the liquid, above the base."""
+        return (self.stem_height, self.height) if self.shape == "flute" else (0.006, self.height)
+
+    def archetypes(self, base_z: float) -> list[Any]:
+        """The object's Rerun shapes, its base at ``z = base_z`` of the entity's frame [m]."""
+        r, h, rgba = self.radius, self.height, [self.color]
+        out: list[Any] = []
+        if self.shape == "flute":
+            bowl_h = h - self.stem_height
+            foot_h = 0.004
+            out.append(rr.Cylinders3D(
+                lengths=[bowl_h, self.stem_height - foot_h, foot_h], radii=[r, 0.004, self.foot_radius],
+                centers=[(0.0, 0.0, base_z + self.stem_height + bowl_h / 2),
+                         (0.0, 0.0, base_z + (self.stem_height + foot_h) / 2),
+                         (0.0, 0.0, base_z + foot_h / 2)],
+                colors=rgba, fill_mode="solid"))
+        else:
+            out.append(rr.Cylinders3D(lengths=[h], radii=[r], centers=[(0.0, 0.0, base_z + h / 2)], colors=rgba,
+                                      fill_mode="solid"))
+        if self.shape == "mug" and self.handle > 0:
+            # A handle on the +x side: two arms and an upright, as capsules.
+            d, z0, z1 = self.handle, base_z + 0.25 * h, base_z + 0.8 * h
+            out.append(rr.Capsules3D(
+                lengths=[d, d, z1 - z0], radii=[0.005] * 3,
+                translations=[(r - 0.002, 0.0, z0), (r - 0.002, 0.0, z1), (r + d, 0.0, z0)],
+                quaternions=[(0.0, 0.70710678, 0.0, 0.70710678)] * 2 + [(0.0, 0.0, 0.0, 1.0)],
+                colors=rgba, fill_mode="solid"))
+        return out
+
+
+#: What is drawn for an object with no entry in the table: the simulated cup itself.
+DEFAULT_OBJECT = ObjectShape(name="cup", shape="cup", color=(220, 40, 40, 110), radius=0.039, height=0.10)
 
 
 @dataclass(eq=False)
@@ -173,6 +270,8 @@ class RobotTrack:
         cup_size: cup cylinder ``(radius, height)`` [m], centred on the cup frame.
         liquid_radius: radius [m] of the liquid particles; required with ``liquid``.
         body_color: RGB of the robot's shapes.
+        fill: the cup's fill at the start, a fraction of the vessel's height
+            in [0, 1] (the simulation's fill level); None or 0 draws no water.
 
     Build it from a simulated run with :meth:`from_track` (the field names of
     ``carefulness.robot.pick_place.PickPlaceTrack``).
@@ -192,18 +291,20 @@ class RobotTrack:
     cup_size: tuple[float, float] = (0.04, 0.10)
     liquid_radius: float | None = None
     body_color: tuple[int, int, int] = (200, 200, 210)
+    fill: float | None = None
 
     @classmethod
-    def from_track(cls, track: SimTrack, *, time_offset_s: float = 0.0) -> RobotTrack:
+    def from_track(cls, track: SimTrack, *, time_offset_s: float = 0.0, fill: float | None = None) -> RobotTrack:
         """The recording's view of a simulated run (e.g. ``PickPlaceResult.track``), placed at ``time_offset_s`` [s].
 
         Copies the fields of the same names (see :class:`SimTrack`); nothing of the simulator is imported.
+        ``fill`` is the cup's fill level the run was simulated with (fraction in [0, 1]).
         """
         return cls(
             t=track.t, body_names=track.body_names, body_pos=track.body_pos, body_quat=track.body_quat,
             shapes=track.shapes, cup_pos=track.cup_pos, cup_quat=track.cup_quat, joint_torque=track.joint_torque,
             gripper_tilt_deg=track.gripper_tilt_deg, liquid=track.liquid, time_offset_s=time_offset_s,
-            cup_size=tuple(track.cup_size), liquid_radius=track.liquid_radius,
+            cup_size=tuple(track.cup_size), liquid_radius=track.liquid_radius, fill=fill,
         )
 
     def __post_init__(self) -> None:
@@ -227,6 +328,8 @@ class RobotTrack:
                 raise ValueError(f"RobotTrack: liquid has shape {self.liquid.shape}, expected ({n_t}, n, 3)")
             if self.liquid_radius is None or not self.liquid_radius > 0:
                 raise ValueError(f"RobotTrack: liquid needs a positive liquid_radius [m], got {self.liquid_radius!r}")
+        if self.fill is not None and not 0.0 <= float(self.fill) <= 1.0:
+            raise ValueError(f"RobotTrack: fill must be in [0, 1], got {self.fill!r}")
         if len(self.shapes) > nb:
             raise ValueError(f"RobotTrack: {len(self.shapes)} shape lists for {nb} bodies")
         for body_shapes in self.shapes:
@@ -321,7 +424,7 @@ def _path_strips(pos: np.ndarray, lead: np.ndarray) -> tuple[list[np.ndarray], n
 
 def _info_markdown(
     trial_key: str, title: str | None, synthetic: bool, decisions: Mapping[str, Mapping[str, Any]],
-    n_steps: int, t_end: float, robot: RobotTrack | None,
+    n_steps: int, t_end: float, robot: RobotTrack | None, obj: ObjectShape | None = None,
 ) -> str:
     parts = trial_key.strip("/").split("/")
     condition = parts[2] if len(parts) >= 3 else ""
@@ -337,7 +440,8 @@ def _info_markdown(
         f"- trial: `{trial_key}`",
         f"- condition: `{condition}` (true label: `{truth}`)",
         f"- steps: {n_steps}, duration {t_end:.3f} s from motion onset",
-        "- colours: blue = not careful leads, orange = careful leads, grey = tie",
+        "- path and point: blue = not careful leads, orange = careful leads, grey = tie",
+        "- classifiers: " + ", ".join(f"{n} {c}" for n, c in _COLOR_NAMES.items()) + " (series and decision diamonds)",
         "",
         "| classifier | label | decision step | decision time [s] |",
         "|---|---|---|---|",
@@ -354,8 +458,11 @@ def _info_markdown(
         lines += [
             "",
             f"Robot: {len(robot.body_names)} bodies, {robot.t.shape[0]} samples, "
-            f"starts at t = {robot.time_offset_s:.3f} s.",
+            f"starts at t = {robot.time_offset_s:.3f} s (posed and waiting from t = 0).",
         ]
+        shown = obj or DEFAULT_OBJECT
+        lines.append(f"Object drawn: {shown.name}, a {shown.shape} of radius {shown.radius:.3f} m and height "
+                     f"{shown.height:.3f} m, at the simulated cup's pose.")
     return "\n".join(lines) + "\n"
 
 
@@ -363,8 +470,7 @@ def _send_scalar(
     rec: rr.RecordingStream, entity: str, index: list[rr.TimeColumn], values: np.ndarray,
     name: str, color: tuple[int, int, int], width: float = 2.0,
 ) -> None:
-    rec.log(entity, rr.SeriesLines(colors=[color], names=[name], widths=[width]), static=True)
-    rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=np.asarray(values, np.float64)))
+    _send_series(rec, entity, index, [values], [name], [color], [width])
 
 
 def _decision_row(steps_col: np.ndarray, t: np.ndarray, decision: Mapping[str, Any]) -> tuple[int | None, float | None]:
@@ -380,30 +486,44 @@ def _decision_row(steps_col: np.ndarray, t: np.ndarray, decision: Mapping[str, A
     return row, None if time is None else float(time)
 
 
-def _blueprint(trial_key: str, robot: RobotTrack | None) -> rrb.Blueprint:
-    spatial: list[Any] = [rrb.Spatial3DView(origin="/capture", name="Tracked point (capture frame)")]
-    if robot is not None:
-        spatial.append(rrb.Spatial3DView(origin="/robot", name="Robot (sim world frame)"))
-    spatial.append(rrb.TextDocumentView(origin="/info", name="Trial"))
-    series: list[Any] = [
-        rrb.TimeSeriesView(origin="/plots/x", name="x: distance to target [m]"),
-        rrb.TimeSeriesView(origin="/plots/xdot", name="xdot measured vs f_i(x) [m/s]"),
-        rrb.TimeSeriesView(
-            origin="/plots/belief", name="beliefs / P(careful)",
-            axis_y=rrb.ScalarAxis(range=(0.0, 1.0)),
-        ),
+def _blueprint(trial_key: str, robot: RobotTrack | None, classifiers: Sequence[str], t_motion: float,
+               t_end: float) -> rrb.Blueprint:
+    """Three columns: the 3D views; the person's plots; the robot's plots with the trial's text and events.
+
+    The colour keys are in the panels' names, where the colours are; legends
+    are hidden where a name already says it, so no legend hides a series or
+    a decision marker. Every plot spans the whole trial (its series carry a
+    NaN row at the other phase's end), so the person's and the robot's
+    plots share one time range.
+    """
+    no_legend = rrb.PlotLegend(visible=False)
+    key = ", ".join(f"{n} {_COLOR_NAMES[n]}" for n in classifiers)
+    person = f"person, 0 to {t_motion:.2f} s"
+    capture = rrb.Spatial3DView(
+        origin="/capture", name="Person: tracked point, capture frame; path blue = not careful leads, "
+        "orange = careful leads")
+    series = [
+        rrb.TimeSeriesView(origin="/plots/x", name=f"x: distance to target [m] ({person})"),
+        rrb.TimeSeriesView(origin="/plots/xdot", name="xdot [m/s]: measured grey, f_careful(x) orange, "
+                           "f_not_careful(x) blue", plot_legend=no_legend),
+        rrb.TimeSeriesView(origin="/plots/belief", name=f"P(careful): {key}; diamonds = decisions",
+                           axis_y=rrb.ScalarAxis(range=(-0.02, 1.02)), plot_legend=no_legend),
     ]
-    if robot is not None:
-        series += [
-            rrb.TimeSeriesView(origin="/plots/robot/torque", name="joint torques [N m]"),
-            rrb.TimeSeriesView(origin="/plots/robot/tilt", name="gripper tilt [deg]"),
-        ]
-    series.append(rrb.TextLogView(origin="/log", name="Events"))
-    root = rrb.Horizontal(
-        rrb.Vertical(*spatial, row_shares=[3] * (len(spatial) - 1) + [1]),
-        rrb.Vertical(*series),
-        column_shares=[2, 3],
-    )
+    text = rrb.Tabs(rrb.TextLogView(origin="/log", name="Events"), rrb.TextDocumentView(origin="/info", name="Trial"))
+    if robot is None:
+        root: Any = rrb.Horizontal(rrb.Vertical(capture, text, row_shares=[3, 2]), rrb.Vertical(*series),
+                                   column_shares=[2, 3])
+    else:
+        start = f"robot, from {robot.time_offset_s:.2f} s"
+        world = rrb.Spatial3DView(origin="/robot", name="Robot, sim world frame: object, water blue, spilled drops")
+        robot_plots = rrb.Vertical(
+            rrb.TimeSeriesView(origin="/plots/robot/torque", name=f"joint torques [N m] ({start})"),
+            rrb.TimeSeriesView(origin="/plots/robot/tilt", name=f"gripper tilt from upright [deg] ({start})"),
+            text,
+            row_shares=[3, 2, 2],
+        )
+        root = rrb.Horizontal(rrb.Vertical(capture, world, row_shares=[2, 3]), rrb.Vertical(*series), robot_plots,
+                              column_shares=[4, 3, 3])
     _number_blueprint(root, uuid.uuid5(RECORDING_NAMESPACE, f"blueprint/{trial_key}"))
     return rrb.Blueprint(root, rrb.TimePanel(timeline="time", expanded=True), collapse_panels=True)
 
@@ -423,78 +543,246 @@ def _number_blueprint(root: Any, namespace: uuid.UUID) -> None:
             stack.extend(node.contents)
 
 
-def _log_robot(rec: rr.RecordingStream, robot: RobotTrack, *, root: str = "/robot",
-               plots: str = "/plots/robot") -> None:
-    """Robot bodies, cup and liquid under ``root``, torque / tilt series under ``plots``, on the ``time`` timeline.
+def _changed_rows(values: np.ndarray, tol: float = _POSE_TOL, first: int = 0) -> np.ndarray:
+    """Indices of the rows of ``values`` (T, ...) that differ from the last kept row by more than ``tol``.
 
-    The one function that logs a robot: :func:`record_trial` and :func:`record_robot_runs` both use it.
+    Rows ``0..first`` are always kept (row ``first`` is the run's first
+    sample when row 0 is its copy at time 0). A viewer shows the latest row
+    at or before the time cursor, so a dropped row would have drawn the same
+    thing, to within ``tol``.
     """
-    index = [rr.TimeColumn("time", duration=robot.t + float(robot.time_offset_s))]
+    flat = values.reshape(values.shape[0], -1)
+    keep = list(range(min(first, flat.shape[0] - 1) + 1))
+    last = flat[keep[-1]]
+    for i in range(keep[-1] + 1, flat.shape[0]):
+        row = flat[i]
+        if np.any(np.abs(row - last) > tol):
+            keep.append(i)
+            last = row
+    return np.array(keep, dtype=np.int64)
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products ``a * b`` of xyzw quaternions (broadcasting over leading axes)."""
+    ax, ay, az, aw = np.moveaxis(a, -1, 0)
+    bx, by, bz, bw = np.moveaxis(b, -1, 0)
+    return np.stack([aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx,
+                     aw * bz + ax * by - ay * bx + az * bw,
+                     aw * bw - ax * bx - ay * by - az * bz], axis=-1)
+
+
+def _rotate_many(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Rotate vectors ``v`` (..., 3) by xyzw quaternions ``q`` (..., 4), broadcasting."""
+    u, w = q[..., :3], q[..., 3:4]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def _quat_conj(q: np.ndarray) -> np.ndarray:
+    return q * np.array([-1.0, -1.0, -1.0, 1.0])
+
+
+def _shape_table(robot: RobotTrack, bodies: Sequence[int]) -> tuple[list[tuple[int, Shape]], dict[str, list[int]]]:
+    """The shapes of ``bodies`` as ``(body index, shape)`` and the positions of each kind in that list."""
     shapes = list(robot.shapes) + [[]] * (len(robot.body_names) - len(robot.shapes))
-    color = [robot.body_color]
+    flat = [(b, s) for b in bodies for s in shapes[b]]
+    kinds: dict[str, list[int]] = {}
+    for i, (_, s) in enumerate(flat):
+        kinds.setdefault(s[0], []).append(i)
+    return flat, kinds
+
+
+def _shape_poses(flat: list[tuple[int, Shape]], pos: np.ndarray, quat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Poses (T, k, 3) / (T, k, 4) of each shape's centre in the frame ``pos``/``quat`` (T, nb, ...) are given in."""
+    body = np.array([b for b, _ in flat], dtype=np.int64)
+    offset = np.array([s[2] for _, s in flat], dtype=np.float64)
+    local = np.array([s[3] if len(s) == 4 else (0.0, 0.0, 0.0, 1.0) for _, s in flat], dtype=np.float64)
+    q = _quat_mul(quat[:, body], local[None])
+    p = pos[:, body] + _rotate_many(quat[:, body], np.broadcast_to(offset, (pos.shape[0], *offset.shape)))
+    return p, q
+
+
+def _shape_columns(flat: list[tuple[int, Shape]], kinds: Mapping[str, list[int]], p: np.ndarray, q: np.ndarray,
+                   rows: np.ndarray) -> list[Any]:
+    """The per-row pose columns of every shape kind (capsules placed by their first end, as Rerun draws them)."""
+    cols: list[Any] = []
+    n = rows.shape[0]
+    for kind, idx in kinds.items():
+        pk, qk = p[rows][:, idx], q[rows][:, idx]
+        k = len(idx)
+        if kind == "capsule":
+            half = np.array([float(flat[i][1][1][1]) for i in idx])
+            ends = pk - _rotate_many(qk, np.array([0.0, 0.0, 1.0])) * half[None, :, None]
+            cols += rr.Capsules3D.columns(translations=ends.reshape(-1, 3), quaternions=qk.reshape(-1, 4)
+                                          ).partition([k] * n)
+        elif kind == "box":
+            cols += rr.Boxes3D.columns(centers=pk.reshape(-1, 3), quaternions=qk.reshape(-1, 4)).partition([k] * n)
+        else:
+            cols += rr.Ellipsoids3D.columns(centers=pk.reshape(-1, 3), quaternions=qk.reshape(-1, 4)
+                                            ).partition([k] * n)
+    return cols
+
+
+def _log_static_shapes(rec: rr.RecordingStream, entity: str, flat: list[tuple[int, Shape]],
+                       kinds: Mapping[str, list[int]], color: tuple[int, int, int]) -> None:
+    """The sizes and colours of the shapes of an entity, once (their poses are sent per row)."""
+    for kind, idx in kinds.items():
+        if kind == "capsule":
+            arch: Any = rr.Capsules3D.from_fields(
+                lengths=[2.0 * float(flat[i][1][1][1]) for i in idx], radii=[float(flat[i][1][1][0]) for i in idx],
+                colors=[color], fill_mode="solid")
+        elif kind == "box":
+            arch = rr.Boxes3D.from_fields(half_sizes=[flat[i][1][1] for i in idx], colors=[color], fill_mode="solid")
+        else:
+            arch = rr.Ellipsoids3D.from_fields(half_sizes=[(float(flat[i][1][1][0]),) * 3 for i in idx],
+                                               colors=[color], fill_mode="solid")
+        rec.log(entity, arch, static=True)
+
+
+def _log_robot(rec: rr.RecordingStream, robot: RobotTrack, *, root: str = "/robot",
+               plots: str = "/plots/robot", obj: ObjectShape | None = None) -> None:
+    """Robot, object, water and spilled drops under ``root``, torque / tilt series under ``plots``, on ``time``.
+
+    The one function that logs a robot: :func:`record_trial` and
+    :func:`record_robot_runs` both use it. When the run starts after time 0
+    (``time_offset_s > 0``), its first pose is also sent at time 0, so the
+    robot and the object stand ready while the person moves. Bodies named
+    ``<group>/<name>`` (the gripper's) are drawn in the frame of the group's
+    first body; their shapes are sent again only when they move in that
+    frame (the fingers, while the gripper opens or closes).
+    """
+    obj = obj or DEFAULT_OBJECT
+    offset = float(robot.time_offset_s)
+    t = robot.t + offset
+    pre = offset > 0.0
+    times = np.concatenate([[0.0], t]) if pre else t
+
+    def padded(a: np.ndarray) -> np.ndarray:
+        return np.concatenate([a[:1], a], axis=0) if pre else a
+
+    def index(rows: np.ndarray) -> list[rr.TimeColumn]:
+        return [rr.TimeColumn("time", duration=times[rows])]
+
+    body_pos, body_quat = padded(robot.body_pos), padded(robot.body_quat)
+    n_rows = times.shape[0]
+    groups: dict[str, list[int]] = {}
+    loose: list[int] = []
     for b, name in enumerate(robot.body_names):
-        entity = f"{root}/bodies/{rr.escape_entity_path_part(name)}"
-        rec.send_columns(
-            entity, indexes=index,
-            columns=rr.Transform3D.columns(translation=robot.body_pos[:, b], quaternion=robot.body_quat[:, b]),
-        )
-        by_kind: dict[str, list[Shape]] = {}
-        for shape in shapes[b]:
-            by_kind.setdefault(shape[0], []).append(shape)
-        for kind, group in by_kind.items():
-            offsets = np.array([s[2] for s in group], dtype=np.float64)
-            quats = np.array([s[3] if len(s) == 4 else (0.0, 0.0, 0.0, 1.0) for s in group], dtype=np.float64)
-            if kind == "box":
-                arch: Any = rr.Boxes3D(
-                    half_sizes=[s[1] for s in group], centers=offsets, quaternions=quats,
-                    colors=color, fill_mode="solid",
-                )
-            elif kind == "sphere":
-                radii = [float(s[1][0]) for s in group]
-                arch = rr.Ellipsoids3D(
-                    half_sizes=[(r, r, r) for r in radii], centers=offsets, colors=color, fill_mode="solid",
-                )
-            else:  # capsule: MuJoCo (radius, half_length) centred -> Rerun endpoints (0,0,0), (0,0,L)
-                radius = np.array([float(s[1][0]) for s in group])
-                half = np.array([float(s[1][1]) for s in group])
-                axis_z = _rotate(quats, np.array([0.0, 0.0, 1.0]))
-                arch = rr.Capsules3D(
-                    lengths=2.0 * half, radii=radius, translations=offsets - axis_z * half[:, None],
-                    quaternions=quats, colors=color, fill_mode="solid",
-                )
-            rec.log(entity, arch, static=True)
-    rec.send_columns(
-        f"{root}/cup", indexes=index,
-        columns=rr.Transform3D.columns(translation=robot.cup_pos, quaternion=robot.cup_quat),
-    )
-    radius, height = robot.cup_size
-    rec.log(f"{root}/cup", rr.Cylinders3D(lengths=[height], radii=[radius], centers=[(0.0, 0.0, 0.0)],
-                                         colors=[(220, 40, 40)], fill_mode="solid"), static=True)
-    if robot.liquid is not None:
-        n_t, n_p, _ = robot.liquid.shape
-        rec.log(f"{root}/liquid", rr.Points3D.from_fields(radii=[float(robot.liquid_radius)],
-                                                          colors=[(60, 140, 230)]), static=True)
-        rec.send_columns(
-            f"{root}/liquid", indexes=index,
-            columns=rr.Points3D.columns(positions=robot.liquid.reshape(-1, 3)).partition([n_p] * n_t),
-        )
+        if "/" in name:
+            groups.setdefault(name.split("/", 1)[0], []).append(b)
+        else:
+            loose.append(b)
+    color = robot.body_color
+    # Bodies of no group: every shape's pose in the world frame, one entity.
+    flat, kinds = _shape_table(robot, loose)
+    if flat:
+        entity = f"{root}/links"
+        _log_static_shapes(rec, entity, flat, kinds, color)
+        p, q = _shape_poses(flat, body_pos, body_quat)
+        rows = _changed_rows(np.concatenate([p, q], axis=2), first=int(pre))
+        rec.send_columns(entity, indexes=index(rows), columns=_shape_columns(flat, kinds, p, q, rows))
+    # A group: the frame of its first body per row, its shapes in that frame when they move.
+    for group, members in groups.items():
+        entity = f"{root}/{rr.escape_entity_path_part(group)}"
+        f = members[0]
+        rows = _changed_rows(np.concatenate([body_pos[:, f], body_quat[:, f]], axis=1), first=int(pre))
+        rec.send_columns(entity, indexes=index(rows), columns=rr.Transform3D.columns(
+            translation=body_pos[rows, f], quaternion=body_quat[rows, f]))
+        flat, kinds = _shape_table(robot, members)
+        if not flat:
+            continue
+        inv = _quat_conj(body_quat[:, f])[:, None]
+        rel_pos = _rotate_many(inv, body_pos - body_pos[:, f:f + 1])
+        rel_quat = _quat_mul(np.broadcast_to(inv, body_quat.shape), body_quat)
+        _log_static_shapes(rec, f"{entity}/shapes", flat, kinds, color)
+        p, q = _shape_poses(flat, rel_pos, rel_quat)
+        rows = _changed_rows(np.concatenate([p, q], axis=2), tol=_GROUP_TOL, first=int(pre))
+        rec.send_columns(f"{entity}/shapes", indexes=index(rows), columns=_shape_columns(flat, kinds, p, q, rows))
+
+    # The object, drawn as itself at the simulated cup's pose (its base on the cup's base).
+    cup_pos, cup_quat = padded(robot.cup_pos), padded(robot.cup_quat)
+    cup = f"{root}/object"
+    rows = _changed_rows(np.concatenate([cup_pos, cup_quat], axis=1), first=int(pre))
+    rec.send_columns(cup, indexes=index(rows), columns=rr.Transform3D.columns(
+        translation=cup_pos[rows], quaternion=cup_quat[rows]))
+    sim_radius, sim_height = robot.cup_size
+    base_z = -0.5 * sim_height
+    for k, arch in enumerate(obj.archetypes(base_z)):
+        rec.log(f"{cup}/{obj.shape}" if k == 0 else f"{cup}/{obj.shape}_{k}", arch, static=True)
+
+    # The water: what is left in the vessel (a blue cylinder), its surface (level in the world), the drops out.
+    if robot.liquid is not None and robot.fill:
+        liquid = padded(robot.liquid)
+        n_p = liquid.shape[1]
+        local = _rotate_many(_quat_conj(cup_quat)[:, None], liquid - cup_pos[:, None])
+        margin = float(robot.liquid_radius or 0.0)
+        inside = ((np.hypot(local[..., 0], local[..., 1]) <= sim_radius + margin)
+                  & (np.abs(local[..., 2]) <= 0.5 * sim_height + margin))
+        left = inside.sum(axis=1) / max(n_p, 1)
+        bottom, top = obj.vessel
+        level = bottom + float(robot.fill) * left * (top - bottom)
+        water_r = 0.92 * obj.radius
+        rows = _changed_rows(level[:, None], tol=1e-4)
+        depth = np.maximum(level[rows] - bottom, 1e-4)
+        k = rows.shape[0]
+        rec.send_columns(f"{cup}/water", indexes=index(rows), columns=rr.Cylinders3D.columns(
+            lengths=depth, centers=np.stack([np.zeros_like(depth), np.zeros_like(depth),
+                                             base_z + bottom + depth / 2], axis=1),
+            radii=np.full(k, water_r), colors=np.tile(WATER_COLOR, (k, 1)), fill_mode=["solid"] * k))
+        # The surface stays level in the world while the vessel tilts: a thin disc at the water's height.
+        surf_pos = cup_pos + _rotate_many(cup_quat, np.stack(
+            [np.zeros(n_rows), np.zeros(n_rows), base_z + level], axis=1))
+        surf = np.concatenate([surf_pos, np.where(left[:, None] > 0, 0.0, 1.0)], axis=1)
+        rows = _changed_rows(surf, tol=5e-4)
+        shown = left[rows] > 0
+        k = rows.shape[0]
+        rec.send_columns(f"{root}/water_surface", indexes=index(rows), columns=rr.Cylinders3D.columns(
+            centers=surf_pos[rows], radii=np.where(shown, water_r, 0.0), lengths=np.full(k, 0.002),
+            colors=np.tile((90, 170, 255, 200), (k, 1)), fill_mode=["solid"] * k))
+        # Spilled drops: the liquid spheres out of the vessel, from the first spill on.
+        out = ~inside
+        if out.any():
+            first = int(np.flatnonzero(out.any(axis=1))[0])
+            drops = [liquid[i][out[i]] for i in range(first, n_rows)]
+            sizes = [d.shape[0] for d in drops]
+            rows = np.arange(first, n_rows)
+            n_out = sum(sizes)
+            rec.send_columns(f"{root}/spilled", indexes=index(rows), columns=rr.Points3D.columns(
+                positions=np.concatenate(drops, axis=0) if n_out else np.zeros((0, 3)),
+                radii=np.full(n_out, float(robot.liquid_radius or 0.005)),
+                colors=np.tile(WATER_COLOR[:3], (n_out, 1))).partition(sizes))
+
+    robot_index = [rr.TimeColumn("time", duration=np.append(t, 0.0) if pre else t)]
     tab10 = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189),
              (140, 86, 75), (227, 119, 194)]
     rec.log(f"{plots}/torque", rr.SeriesLines(colors=tab10, names=[f"tau_{j + 1}" for j in range(7)]),
             static=True)
     rec.send_columns(
-        f"{plots}/torque", indexes=index,
-        columns=rr.Scalars.columns(scalars=robot.joint_torque.reshape(-1)).partition([7] * robot.t.shape[0]),
+        f"{plots}/torque", indexes=robot_index,
+        columns=rr.Scalars.columns(scalars=robot.joint_torque.reshape(-1)).partition(
+            [7] * robot.t.shape[0] + [0] * int(pre)),
     )
-    _send_scalar(rec, f"{plots}/tilt", index, robot.gripper_tilt_deg, "gripper tilt [deg]", (80, 80, 80))
+    _send_scalar(rec, f"{plots}/tilt", robot_index, robot.gripper_tilt_deg, "gripper tilt [deg]", (80, 80, 80))
 
 
-def _rotate(quat_xyzw: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """Rotate vector ``v`` (3,) by each unit quaternion xyzw in (k, 4); returns (k, 3)."""
-    q = np.asarray(quat_xyzw, dtype=np.float64)
-    u, w = q[:, :3], q[:, 3:4]
-    t = 2.0 * np.cross(u, np.broadcast_to(v, u.shape))
-    return v + w * t + np.cross(u, t)
+def _send_series(
+    rec: rr.RecordingStream, entity: str, index: list[rr.TimeColumn], values: Sequence[np.ndarray],
+    names: Sequence[str], colors: Sequence[tuple[int, int, int]], widths: Sequence[float] | None = None,
+) -> None:
+    """Several series of one plot as one entity (one row per step holding every series' value).
+
+    ``index`` may be one row longer than the values: that last row (the
+    other phase's end, or time 0) holds no value, so the plot spans the whole
+    trial without drawing anything there.
+    """
+    widths = list(widths) if widths is not None else [2.0] * len(values)
+    rec.log(entity, rr.SeriesLines(colors=list(colors), names=list(names), widths=widths), static=True)
+    stacked = np.stack([np.asarray(v, np.float64) for v in values], axis=1)
+    sizes = [len(values)] * stacked.shape[0]
+    if len(sizes) != len(index[0].times):  # a padding row, empty, at the other phase's end
+        sizes.append(0)
+    rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=stacked.reshape(-1)).partition(sizes))
 
 
 def record_trial(
@@ -506,6 +794,7 @@ def record_trial(
     synthetic: bool,
     title: str | None = None,
     robot: RobotTrack | None = None,
+    obj: ObjectShape | None = None,
 ) -> None:
     """Write one trial's Rerun recording to ``path`` (``.rrd``), atomically.
 
@@ -524,11 +813,14 @@ def record_trial(
         decisions: classifier name (``paper``, ``llr``, ``baseline``, ...) ->
             ``{"label": "careful"|"not_careful", "decision_step": int|None,
             "decision_time_s": float|None}``. A marker is drawn at each
-            decision (time from ``decision_time_s``, else from the step's ``t``).
+            decision (time from ``decision_time_s``, else from the step's ``t``),
+            in the classifier's colour, at its P(careful) then.
         synthetic: the trial comes from the synthetic demo cohort; a visible
             note says so (``/info`` and ``/log``).
         title: recording name and heading of ``/info`` (default: the key).
         robot: optional simulated robot run, logged under ``/robot``.
+        obj: how the handled object looks (the config's ``objects:`` entry);
+            default a see-through cylinder of the simulated cup's size.
 
     Raises:
         ValueError: a required column is missing or the frame is empty.
@@ -548,18 +840,20 @@ def record_trial(
     b_nc, b_c = col("b_not_careful"), col("b_careful")
     lead = _leader(np.nan_to_num(b_nc, nan=0.5), np.nan_to_num(b_c, nan=0.5))
     index = [rr.TimeColumn("time", duration=t), rr.TimeColumn("frame", sequence=step)]
-    present = {name for name, c in _CLASSIFIER_COLUMNS.items() if c in steps.columns}
+    present = [name for name, c in _CLASSIFIER_COLUMNS.items() if c in steps.columns]
+    t_motion = float(np.nanmax(t))
+    t_end = max(t_motion, float(robot.t[-1] + robot.time_offset_s) if robot is not None and robot.t.size else 0.0)
 
     with atomic_path(path) as tmp:
         rec = rr.RecordingStream(
             application_id_for(trial_key), recording_id=recording_id_for(trial_key), send_properties=False,
         )
         rec.set_log_time_enabled(False)
-        rec.save(tmp, default_blueprint=_blueprint(trial_key, robot))
+        rec.save(tmp, default_blueprint=_blueprint(trial_key, robot, present, t_motion, t_end))
         rec.send_recording_name(title or trial_key)
 
         rec.log("/info", rr.TextDocument(
-            _info_markdown(trial_key, title, synthetic, decisions, steps.height, float(np.nanmax(t)), robot),
+            _info_markdown(trial_key, title, synthetic, decisions, steps.height, t_motion, robot, obj),
             media_type=rr.MediaType.MARKDOWN,
         ), static=True)
 
@@ -570,25 +864,21 @@ def record_trial(
         finite = np.isfinite(pos).all(axis=1)
         if finite.any():
             sel = [rr.TimeColumn("time", duration=t[finite]), rr.TimeColumn("frame", sequence=step[finite])]
-            rec.log("/capture/point", rr.Points3D.from_fields(radii=[0.01]), static=True)
             rec.send_columns("/capture/point", indexes=sel, columns=rr.Points3D.columns(
-                positions=pos[finite], colors=_leader_colors(lead[finite])))
+                positions=pos[finite], colors=_leader_colors(lead[finite]), radii=np.full(int(finite.sum()), 0.01)))
 
-        # Time series, one bulk send per entity.
+        # Time series: one entity per plot, all its series in one row per step (+ a NaN row at the trial's end).
+        if t_end > t_motion:
+            index = [rr.TimeColumn("time", duration=np.append(t, t_end)),
+                     rr.TimeColumn("frame", sequence=np.append(step, step[-1]))]
         _send_scalar(rec, "/plots/x", index, col("x"), "x [m]", _SERIES_COLORS["x"])
-        _send_scalar(rec, "/plots/xdot/measured", index, col("xdot"), "xdot measured", _SERIES_COLORS["measured"])
-        _send_scalar(rec, "/plots/xdot/f_careful", index, col("f_careful"), "f_careful(x)", COLORS["careful"])
-        _send_scalar(rec, "/plots/xdot/f_not_careful", index, col("f_not_careful"), "f_not_careful(x)",
-                     COLORS["not_careful"])
-        _send_scalar(rec, "/plots/belief/paper_careful", index, b_c, "paper b_careful", COLORS["careful"])
-        _send_scalar(rec, "/plots/belief/paper_not_careful", index, b_nc, "paper b_not_careful",
-                     COLORS["not_careful"])
-        for name in ("llr", "baseline"):
-            if name in present:
-                _send_scalar(rec, f"/plots/belief/{name}_careful", index, col(_CLASSIFIER_COLUMNS[name]),
-                             f"{name} P(careful)", _SERIES_COLORS[name], width=1.5)
+        _send_series(rec, "/plots/xdot", index, [col("xdot"), col("f_careful"), col("f_not_careful")],
+                     ["xdot measured", "f_careful(x)", "f_not_careful(x)"],
+                     [_SERIES_COLORS["measured"], COLORS["careful"], COLORS["not_careful"]], [2.5, 2.0, 2.0])
+        _send_series(rec, "/plots/belief", index, [col(_CLASSIFIER_COLUMNS[n]) for n in present],
+                     [f"{n} P(careful)" for n in present], [CLASSIFIER_COLORS[n] for n in present])
 
-        # Decisions: a point marker per classifier and a text log entry.
+        # Decisions: a marker per classifier (its colour, at its P(careful)) and a text log entry.
         log_t: list[float] = []
         log_step: list[int] = []
         log_text: list[str] = []
@@ -598,33 +888,41 @@ def record_trial(
             log_step.append(int(step[0]))
             log_text.append("Synthetic data: this trial is from the synthetic demo cohort.")
             log_level.append("WARN")
+        marks: list[tuple[float, int, str, float, str]] = []
         for name in sorted(decisions):
             d = decisions[name]
             row, time = _decision_row(step, t, d)
             label = str(d.get("label", ""))
             if time is None:
-                log_t.append(float(np.nanmax(t)))
+                log_t.append(t_motion)
                 log_step.append(int(step[-1]))
                 log_text.append(f"{name}: no decision before the motion ended; final label {label}")
                 log_level.append("INFO")
                 continue
             frame = int(d["decision_step"])
+            column = _CLASSIFIER_COLUMNS.get(name)
+            value = float(col(column)[row]) if row is not None and column in steps.columns else None
             log_t.append(time)
             log_step.append(frame)
-            log_text.append(f"{name} decides {label} at step {frame} (t = {time:.3f} s)")
+            log_text.append(f"{name} decides {label} at step {frame} (t = {time:.3f} s)"
+                            + ("" if value is None else f", P(careful) = {value:.2f}"))
             log_level.append("INFO")
-            column = _CLASSIFIER_COLUMNS.get(name)
-            if row is None or column is None or column not in steps.columns:
-                continue
-            value = float(col(column)[row])
-            entity = f"/plots/belief/decision/{rr.escape_entity_path_part(name)}"
-            rec.log(entity, rr.SeriesPoints(
-                colors=[COLORS.get(label, COLORS["tie"])], markers=["diamond"], marker_sizes=[6.0],
-                names=[f"{name} decision: {label}"],
-            ), static=True)
-            rec.send_columns(entity, indexes=[rr.TimeColumn("time", duration=[time]),
-                                              rr.TimeColumn("frame", sequence=[frame])],
-                             columns=rr.Scalars.columns(scalars=[value]))
+            if value is not None:
+                marks.append((time, frame, name, value, label))
+        for time, frame, name, value, label in marks:
+            # One chunk per decision: its marker, in the classifier's colour, at its P(careful), and its name.
+            rec.send_columns(
+                f"/plots/belief/decision/{rr.escape_entity_path_part(name)}",
+                indexes=[rr.TimeColumn("time", duration=[time]), rr.TimeColumn("frame", sequence=[frame])],
+                columns=[*rr.Scalars.columns(scalars=[value]),
+                         *rr.SeriesPoints.columns(colors=[CLASSIFIER_COLORS.get(name, COLORS["tie"])],
+                                                  markers=["diamond"], marker_sizes=[7.0],
+                                                  names=[f"{name} decides {label} (P(careful) {value:.2f})"])])
+        if robot is not None:
+            log_t.append(float(robot.time_offset_s))
+            log_step.append(int(step[-1]))
+            log_text.append(f"the motion has ended: the robot starts (t = {robot.time_offset_s:.3f} s)")
+            log_level.append("INFO")
         if log_t:
             order = np.argsort(np.array(log_t), kind="stable")
             rec.send_columns(
@@ -635,7 +933,7 @@ def record_trial(
             )
 
         if robot is not None:
-            _log_robot(rec, robot)
+            _log_robot(rec, robot, obj=obj)
 
         rec.flush()
         rec.disconnect()

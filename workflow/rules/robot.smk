@@ -11,7 +11,7 @@ rule robot:
         outcomes=f"{RESULTS}/robot/{{participant}}.parquet",
     params:
         code=CODE_VERSION,
-        settings=settings("robot"),
+        settings=settings("robot", "objects"),
     conda:
         ENV
     log:

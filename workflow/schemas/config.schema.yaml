@@ -15,18 +15,39 @@ definitions:
     items: {type: number}
     minItems: 3
     maxItems: 3
+  object:
+    type: object
+    additionalProperties: false
+    required: [shape, color, radius, height]
+    properties:
+      shape: {enum: [cup, flute, mug]}
+      color:
+        type: array
+        items: {type: integer, minimum: 0, maximum: 255}
+        minItems: 3
+        maxItems: 4
+      radius: {type: number, exclusiveMinimum: 0, maximum: 0.5, description: "outer radius of the body or bowl [m]"}
+      height: {type: number, exclusiveMinimum: 0, maximum: 1.0, description: "overall height [m]"}
+      stem_height: {type: number, exclusiveMinimum: 0, description: "flute: the bowl's bottom above the base [m]"}
+      foot_radius: {type: number, exclusiveMinimum: 0, description: "flute: radius of the foot [m]"}
+      handle: {type: number, minimum: 0, description: "mug: how far the handle sticks out [m]"}
   task:
     type: object
     additionalProperties: false
     required: [body, target]
     properties:
-      body: {type: string, minLength: 1, description: tracked rigid body (Motive) or marker (C3D, legacy) name}
+      body: {type: string, minLength: 1, description: "tracked rigid body (Motive), marker (C3D, legacy) or /tf child frame (ROS 2 bags) name"}
+      ros_topic: {type: string, pattern: "^/", description: "ROS 2 bags: a geometry_msgs/PoseStamped or TransformStamped topic to read instead of the /tf child frame `body`"}
       target:
         description: '"final" (the trial''s own final point) or a fixed [x, y, z] in metres'
         oneOf:
           - {const: final}
           - {$ref: "#/definitions/point3"}
 properties:
+  objects:
+    type: object
+    description: how each object (logs/<participant>/<object>/...) is drawn in the recordings
+    additionalProperties: {$ref: "#/definitions/object"}
   logs: {type: string, minLength: 1, description: input folder with participants.tsv}
   results: {type: string, minLength: 1, description: output folder}
   strict: {type: boolean}

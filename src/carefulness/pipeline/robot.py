@@ -20,7 +20,7 @@ from carefulness.config import get
 from carefulness.errors import StageError
 from carefulness.io.tables import read_parquet, write_parquet
 from carefulness.progress import progress
-from carefulness.record import RobotTrack, record_trial
+from carefulness.record import ObjectShape, RobotTrack, record_trial
 from carefulness.robot.modes import modes_from_config
 from carefulness.robot.pick_place import FILL_LEVELS, simulate_pick_place
 from carefulness.robot.scene import SHELF_TOP_Z, TABLE_TOP_Z
@@ -77,6 +77,7 @@ def robot_participant(
     task_params = TaskParams.from_config(get(cfg, "robot"))
     place = tuple(float(v) for v in get(cfg, "robot.place")) + (SHELF_TOP_Z,)
     record_every = int(get(cfg, "robot.record_every"))
+    objects = {name: ObjectShape.from_config(name, entry) for name, entry in (cfg.get("objects") or {}).items()}
     rrd_dir.mkdir(parents=True, exist_ok=True)
     rows = []
     files = sorted(replay_dir.glob("*/*/*.parquet"))
@@ -101,7 +102,9 @@ def robot_participant(
                 steps=steps,
                 decisions=decisions,
                 synthetic=bool(steps["synthetic"][0]),
-                robot=RobotTrack.from_track(res.track, time_offset_s=t_end) if res.track is not None else None,
+                robot=(RobotTrack.from_track(res.track, time_offset_s=t_end, fill=FILL_LEVELS[fill])
+                       if res.track is not None else None),
+                obj=objects.get(o),
             )
             summary = res.summary()
             bar.advance(f"{p}/{o}/{c}/{t}: {mode}, spilled {res.spilled_fraction:.2f}, "
