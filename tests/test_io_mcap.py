@@ -145,7 +145,8 @@ def test_round_trip_hypothesis(trial: Trial, raw: bytes | None) -> None:
         if raw is not None:
             assert mcap.read_attachment(path) == ("src.bin", raw)
         with open(path, "rb") as f:  # messages in time order, one per sample
-            times = [m.log_time for _, _, m in make_reader(f).iter_messages(log_time_order=False)]
+            times = [m.log_time for _, _, m in make_reader(f).iter_messages(topics=[mcap.POSE_TOPIC],
+                                                                           log_time_order=False)]
         assert times == sorted(times) and len(times) == trial.n_samples
 
 
@@ -168,7 +169,7 @@ def test_attachment_is_source_bytes(tmp_path: Path) -> None:
     assert name == "take_format_1.21_meters.csv" and data == raw
     att = _attachments(path)
     assert att[name][0] == "text/csv"
-    assert att[name][2] == att[name][3] == round(trial.t[0] * 1e9)
+    assert att[name][2] == att[name][3] == round(trial.t[0] * 1e9) + mcap.DEFAULT_EPOCH_NS
     assert att[mcap.SAMPLES_ATTACHMENT][0] == "application/octet-stream"
 
 
@@ -204,7 +205,8 @@ def test_metadata_content(tmp_path: Path) -> None:
     assert meta["source_sha256"] == hashlib.sha256(RAW_CSV).hexdigest()
     assert meta["meta.take_name"] == "Prise n°7 — ümlaut" and meta["n_samples"] == "200"
     fmt = mcap.read_format(path)
-    assert fmt["format"] == "carefulness.mcaplog" and fmt["format_version"] == "1"
+    assert fmt["format"] == "carefulness.mcaplog" and fmt["format_version"] == "2"
+    assert fmt["time_epoch_ns"] == str(mcap.DEFAULT_EPOCH_NS) and fmt["recording_name"] == "p03/red_cup/full/7"
     assert fmt["pose_topic"] == "/mocap/pose" and fmt["raw_attachment"] == "7.csv"
     assert fmt["raw_media_type"] == "text/csv" and fmt["samples_attachment"] == "carefulness.samples"
 
@@ -221,14 +223,16 @@ def test_valid_mcap_pose_channel(tmp_path: Path, orientation: bool) -> None:
         reader = make_reader(f)
         summary = reader.get_summary()
         assert summary is not None and summary.statistics is not None
-        assert summary.statistics.message_count == trial.n_samples
+        tracked = int(np.isfinite(trial.position).all(axis=1).sum())
+        assert summary.statistics.message_count == trial.n_samples + 2 * tracked + 1
         assert summary.chunk_indexes and all(c.compression in ("zstd", "lz4") for c in summary.chunk_indexes)
-        assert {c.topic for c in summary.channels.values()} == {"/mocap/pose"}
-        assert [s.name for s in summary.schemas.values()] == ["foxglove.PoseInFrame"]
-        assert reader.get_header().library.startswith("carefulness.mcaplog/1 ")
-        msgs = list(reader.iter_messages(log_time_order=False))
+        assert {c.topic for c in summary.channels.values()} == {"/mocap/pose", "/tf", "/mocap/point", "/mocap/path"}
+        assert sorted(s.name for s in summary.schemas.values()) == [
+            "foxglove.FrameTransform", "foxglove.PointCloud", "foxglove.PoseInFrame"]
+        assert reader.get_header().library.startswith("carefulness.mcaplog/2 ")
+        msgs = list(reader.iter_messages(topics=["/mocap/pose"], log_time_order=False))
     assert len(msgs) == trial.n_samples
-    ns = np.rint(trial.t * 1e9).astype(np.int64)
+    ns = np.rint(trial.t * 1e9).astype(np.int64) + mcap.epoch_ns(trial)
     for i, (_, channel, m) in enumerate(msgs):
         pose = PoseInFrame.FromString(m.data)
         assert m.log_time == m.publish_time == ns[i] == pose.timestamp.ToNanoseconds()
@@ -379,6 +383,52 @@ def test_rerun_cli_reads_file(tmp_path: Path) -> None:
     ]
     assert pose_chunks and f"with {trial.n_samples} rows" in pose_chunks[0]
     assert any("/__mcap_metadata" in line and "carefulness.trial" in line for line in printed.splitlines())
+    # What the default view can show: the path and the moving point as Points3D, the body's frame as Transform3D.
+    lines = printed.splitlines()
+    assert any("- /mocap/point -" in line and "Points3D:positions" in line for line in lines)
+    assert any("- /mocap/path -" in line and "Points3D:positions" in line for line in lines)
+    assert any("- /tf -" in line and "Transform3D:child_frame" in line for line in lines)
+
+
+def test_log_time_counts_from_the_capture_start(tmp_path: Path) -> None:
+    """Motive's Capture Start Time (read as UTC), a ROS 2 bag's first stamp, else 2000-01-01 (documented)."""
+    motive = make_trial(n=30).with_(meta={"capture_start_time": "2020-10-26 09.07.41.137 PM"})
+    assert mcap.epoch_ns(motive) == 1603746461137000000  # 2020-10-26T21:07:41.137Z
+    ros = make_trial(n=30).with_(meta={"capture_start_ns": "1700000000123456789"})
+    assert mcap.epoch_ns(ros) == 1700000000123456789
+    for meta in ({}, {"capture_start_time": "yesterday"}, {"capture_start_ns": "-5"}):
+        assert mcap.epoch_ns(make_trial(n=30).with_(meta=meta)) == mcap.DEFAULT_EPOCH_NS == 946684800 * 10**9
+    path = tmp_path / "m.mcap"
+    mcap.write_trial(motive, path)
+    assert mcap.read_trial(path) == motive
+    with open(path, "rb") as f:
+        first = next(iter(make_reader(f).iter_messages(topics=["/mocap/pose"])))[2]
+    assert first.log_time == 1603746461137000000 + round(motive.t[0] * 1e9)
+
+
+def test_viewer_channels(tmp_path: Path) -> None:
+    """/tf per tracked sample (parent mocap, child the body), the point per tracked sample, the path once."""
+    from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
+    from foxglove_schemas_protobuf.PointCloud_pb2 import PointCloud
+
+    trial = make_trial(n=40)
+    path = tmp_path / "v.mcap"
+    mcap.write_trial(trial, path)
+    tracked = np.isfinite(trial.position).all(axis=1)
+    with open(path, "rb") as f:
+        reader = make_reader(f)
+        tf = [FrameTransform.FromString(m.data) for _, _, m in reader.iter_messages(topics=["/tf"])]
+        pts = [PointCloud.FromString(m.data) for _, _, m in reader.iter_messages(topics=["/mocap/point"])]
+        (whole,) = [PointCloud.FromString(m.data) for _, _, m in reader.iter_messages(topics=["/mocap/path"])]
+    assert len(tf) == len(pts) == int(tracked.sum())
+    assert {(m.parent_frame_id, m.child_frame_id) for m in tf} == {("mocap", "Rigid Body 1")}
+    np.testing.assert_array_equal([[m.translation.x, m.translation.y, m.translation.z] for m in tf],
+                                  trial.position[tracked])
+    np.testing.assert_array_equal([[m.rotation.x, m.rotation.y, m.rotation.z, m.rotation.w] for m in tf],
+                                  trial.orientation[tracked])
+    xyz = np.frombuffer(whole.data, dtype="<f4").reshape(-1, 3)
+    np.testing.assert_array_equal(xyz, trial.position[tracked].astype(np.float32))
+    assert np.frombuffer(pts[3].data, dtype="<f4").tolist() == trial.position[tracked][3].astype(np.float32).tolist()
 
 
 @pytest.mark.parametrize(

@@ -4,28 +4,54 @@ One trial is one ``.mcap`` file (``results/mcap/<participant>/<object>/<conditio
 The layout below is a contract that other tools read; change it only together
 with :data:`FORMAT_VERSION`.
 
-File layout (format ``carefulness.mcaplog``, version 1)
+File layout (format ``carefulness.mcaplog``, version 2)
 -------------------------------------------------------
 
-Header: profile ``""``, library ``carefulness.mcaplog/1 mcap-python/<version>``.
+Header: profile ``""``, library ``carefulness.mcaplog/2 mcap-python/<version>``.
 
-Channel ``/mocap/pose`` (:data:`POSE_TOPIC`), message encoding ``protobuf``,
-schema ``foxglove.PoseInFrame`` (Foxglove's well-known schema; encoding
-``protobuf``, data = serialized ``FileDescriptorSet``). One message per sample,
-untracked samples included:
+Times. Every message's ``log_time = publish_time`` = its ``timestamp`` =
+``epoch_ns + round((t_s - min(t_s[0], 0)) * 1e9)`` [ns since the Unix epoch],
+where ``t_s`` is the trial's capture time [s] and ``epoch_ns``
+(``time_epoch_ns`` in the format metadata) the capture's start:
 
-* ``log_time = publish_time = timestamp = round((t_s - min(t_s[0], 0)) * 1e9)``
-  [ns], where ``t_s`` is the trial's capture time [s] (the capture system's
-  clock, not the Unix epoch; shifted only if it starts before 0). Messages are written in time order (stable for equal times).
-* ``frame_id = "mocap"``: the capture system's global frame.
-* ``pose.position`` [m]; NaN for untracked samples.
-* ``pose.orientation`` the unit quaternion ``(x, y, z, w)``; for sources without
-  orientation (markers, legacy CSV) the identity ``(0, 0, 0, 1)``, and the
-  metadata says ``orientation = none``.
-* Channel metadata: ``body``, ``position_unit = m``, ``orientation``.
+* Motive exports: ``Capture Start Time`` (``meta.capture_start_time``, e.g.
+  ``2020-10-26 09.07.41.137 AM``), read as UTC (the export states no zone);
+* ROS 2 bags: the first message's header stamp (``meta.capture_start_ns``);
+* otherwise (legacy CSV, C3D) :data:`DEFAULT_EPOCH_NS`, 2000-01-01T00:00:00Z,
+  a documented stand-in, so viewers show a date that is plainly not a real one
+  rather than 1970-01-01.
 
-Rerun's MCAP importer shows it as entity ``/mocap/pose`` (``InstancePoses3D``
-plus ``CoordinateFrame``); Foxglove's 3D panel shows it as a pose.
+Channels, message encoding ``protobuf``, Foxglove's well-known schemas
+(encoding ``protobuf``, data = serialized ``FileDescriptorSet``), messages in
+time order (stable for equal times):
+
+* ``/mocap/pose`` (:data:`POSE_TOPIC`), ``foxglove.PoseInFrame``: one message
+  per sample, untracked samples included; ``frame_id = "mocap"`` (the capture
+  system's global frame); ``pose.position`` [m], NaN when untracked;
+  ``pose.orientation`` the unit quaternion ``(x, y, z, w)``, for sources
+  without orientation (markers, legacy CSV) the identity, and the metadata
+  says ``orientation = none``. Channel metadata: ``body``, ``position_unit =
+  m``, ``orientation``. This is the contract channel, checked against the
+  samples attachment on reading.
+* ``/tf`` (:data:`TF_TOPIC`), ``foxglove.FrameTransform``: parent ``mocap``,
+  child the tracked body's name, per tracked sample (untracked ones are left
+  out, so the last known pose holds).
+* ``/mocap/point`` (:data:`POINT_TOPIC`), ``foxglove.PointCloud``: the tracked
+  point (one float32 ``x, y, z`` point in ``mocap``) per tracked sample.
+* ``/mocap/path`` (:data:`PATH_TOPIC`), ``foxglove.PointCloud``: the whole
+  tracked path, one message at the first sample's time.
+
+What the viewers make of them: Rerun's MCAP importer (0.41) turns the
+``PoseInFrame`` into ``InstancePoses3D`` plus ``CoordinateFrame`` (which poses
+nothing by itself), the ``FrameTransform`` into ``Transform3D`` with parent and
+child frames, and each ``PointCloud`` into ``Points3D``; so its default view is
+a 3D view with the path and the moving point, on a timestamp timeline starting
+at the capture's start. Foxglove's 3D panel shows the pose, the body's frame
+(from ``/tf``) and both point clouds. The recording is named after the file;
+``carefulness view FILE.mcap`` opens it in Rerun under the trial's application
+id (``carefulness:<participant>:<object>:<condition>:<trial>``).
+
+Files of version 1 (a single ``/mocap/pose`` channel, times from 0) are read too.
 
 Messages are chunked and zstd-compressed (lz4, else none, when zstd is not
 installed). Nothing depends on the wall clock: the same trial gives a
@@ -60,6 +86,7 @@ Attachments (``log_time = create_time`` = time of the first sample [ns], 0 if no
 from __future__ import annotations
 
 import contextlib
+import datetime as _dt
 import hashlib
 import struct
 from collections.abc import Iterator, Mapping
@@ -67,6 +94,9 @@ from pathlib import Path, PurePath
 from typing import Any
 
 import numpy as np
+from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
+from foxglove_schemas_protobuf.PackedElementField_pb2 import PackedElementField
+from foxglove_schemas_protobuf.PointCloud_pb2 import PointCloud
 from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
 from mcap import __version__ as _mcap_version
 from mcap.exceptions import McapError
@@ -82,11 +112,16 @@ __all__ = [
     "FORMAT",
     "FORMAT_METADATA",
     "FORMAT_VERSION",
+    "DEFAULT_EPOCH_NS",
     "FRAME_ID",
+    "PATH_TOPIC",
+    "POINT_TOPIC",
     "POSE_TOPIC",
+    "TF_TOPIC",
     "SAMPLES_ATTACHMENT",
     "TRIAL_METADATA",
-        "export_samples",
+    "epoch_ns",
+    "export_samples",
     "read_attachment",
     "read_format",
     "read_metadata",
@@ -95,15 +130,22 @@ __all__ = [
 ]
 
 FORMAT = "carefulness.mcaplog"
-FORMAT_VERSION = "1"
+FORMAT_VERSION = "2"
+#: Versions :func:`read_trial` reads.
+READ_VERSIONS = ("1", "2")
 POSE_TOPIC = "/mocap/pose"
+TF_TOPIC = "/tf"
+POINT_TOPIC = "/mocap/point"
+PATH_TOPIC = "/mocap/path"
+#: The stand-in capture start where a source states none: 2000-01-01T00:00:00Z [ns since the Unix epoch].
+DEFAULT_EPOCH_NS = 946_684_800 * 1_000_000_000
 POSE_SCHEMA = "foxglove.PoseInFrame"
 FRAME_ID = "mocap"
 TRIAL_METADATA = "carefulness.trial"
 FORMAT_METADATA = "carefulness.format"
 SAMPLES_ATTACHMENT = "carefulness.samples"
 SAMPLES_LAYOUT = "t:<f8[n];frame:<i8[n];position:<f8[n,3];orientation:<f8[n,4] if orientation=quaternion_xyzw"
-TIME_NS = "log_time=publish_time=timestamp=round((t_s-min(t_s[0],0))*1e9)"
+TIME_NS = "log_time=publish_time=timestamp=time_epoch_ns+round((t_s-min(t_s[0],0))*1e9)"
 LIBRARY = f"{FORMAT}/{FORMAT_VERSION} mcap-python/{_mcap_version}"
 
 _TEXT_SUFFIXES = {".csv", ".tsv", ".txt"}
@@ -147,6 +189,30 @@ def _time_ns(t: np.ndarray) -> np.ndarray:
     return np.rint((t - offset) * 1e9).astype(np.int64)
 
 
+def epoch_ns(trial: Trial) -> int:
+    """The capture's start [ns since the Unix epoch] that MCAP log times count from (see the module docstring).
+
+    ``meta.capture_start_ns`` (ROS 2 bags), else Motive's ``Capture Start
+    Time`` (``meta.capture_start_time``, read as UTC), else
+    :data:`DEFAULT_EPOCH_NS`. A value that does not parse falls back to the
+    default: the start time is for viewers, the samples' own times are exact.
+    """
+    meta = trial.meta
+    raw = meta.get("capture_start_ns", "")
+    if raw.strip().isdigit() and 0 < int(raw) < 2**62:
+        return int(raw)
+    text = meta.get("capture_start_time", "").strip()
+    for fmt in ("%Y-%m-%d %I.%M.%S.%f %p", "%Y-%m-%d %H.%M.%S.%f", "%Y-%m-%d %I.%M.%S %p"):
+        try:
+            when = _dt.datetime.strptime(text, fmt).replace(tzinfo=_dt.timezone.utc)
+        except ValueError:
+            continue
+        seconds = int(when.timestamp())
+        if seconds > 0:
+            return seconds * 1_000_000_000 + when.microsecond * 1000
+    return DEFAULT_EPOCH_NS
+
+
 def _samples_bytes(trial: Trial) -> bytes:
     parts = [trial.t.astype("<f8"), trial.frame.astype("<i8"), trial.position.astype("<f8")]
     if trial.orientation is not None:
@@ -175,7 +241,8 @@ def write_trial(
         ValueError: times not representable, raw bytes not matching the
             trial's SHA-256, or a raw name clashing with the samples attachment.
     """
-    ns = _time_ns(trial.t)
+    epoch = epoch_ns(trial)
+    ns = _time_ns(trial.t) + epoch
     order = np.argsort(ns, kind="stable")
     if raw is not None:
         raw = bytes(raw)
@@ -186,7 +253,7 @@ def write_trial(
         if trial.source_sha256 and hashlib.sha256(raw).hexdigest() != trial.source_sha256.lower():
             raise ValueError(f"Trial {trial.id.key}: raw bytes do not match source_sha256")
     orientation_kind = "quaternion_xyzw" if trial.orientation is not None else "none"
-    start_ns = int(ns[order[0]]) if ns.size else 0
+    start_ns = int(ns[order[0]]) if ns.size else epoch
 
     with atomic_path(path) as tmp, open(tmp, "wb") as stream:
         writer = Writer(stream, compression=_compression())
@@ -202,6 +269,7 @@ def write_trial(
             schema_id=schema_id,
             metadata={"body": trial.body, "position_unit": "m", "orientation": orientation_kind},
         )
+        viewer = _ViewerChannels(writer, trial.body)
         msg = PoseInFrame(frame_id=FRAME_ID)
         pos, quat = msg.pose.position, msg.pose.orientation
         quat.x, quat.y, quat.z, quat.w = 0.0, 0.0, 0.0, 1.0
@@ -213,6 +281,8 @@ def write_trial(
             pos.x, pos.y, pos.z = positions[i]
             if orientations is not None:
                 quat.x, quat.y, quat.z, quat.w = orientations[i]
+            if seq == 0:
+                viewer.path(stamp, trial.position[order])
             writer.add_message(
                 channel_id=channel_id,
                 log_time=stamp,
@@ -220,6 +290,7 @@ def write_trial(
                 data=msg.SerializeToString(deterministic=True),
                 sequence=seq,
             )
+            viewer.sample(stamp, positions[i], orientations[i] if orientations is not None else None)
         writer.add_metadata(TRIAL_METADATA, trial.metadata())
         writer.add_metadata(
             FORMAT_METADATA,
@@ -230,6 +301,9 @@ def write_trial(
                 "pose_schema": POSE_SCHEMA,
                 "frame_id": FRAME_ID,
                 "time_ns": TIME_NS,
+                "time_epoch_ns": str(epoch),
+                "recording_name": trial.id.key,
+                "viewer_topics": f"{TF_TOPIC},{POINT_TOPIC},{PATH_TOPIC}",
                 "samples_attachment": SAMPLES_ATTACHMENT,
                 "samples_layout": SAMPLES_LAYOUT,
                 "raw_attachment": raw_name if raw is not None else "",
@@ -249,6 +323,58 @@ def write_trial(
                 create_time=start_ns, log_time=start_ns, name=raw_name, media_type=_media_type(raw_name), data=raw
             )
         writer.finish()
+
+
+class _ViewerChannels:
+    """The channels for viewers beside the pose channel: ``/tf``, ``/mocap/point``, ``/mocap/path`` (tracked samples)."""
+
+    def __init__(self, writer: Writer, body: str) -> None:
+        self._writer = writer
+        self._body = body or "body"
+        ids = {}
+        for cls in (FrameTransform, PointCloud):
+            ids[cls] = writer.register_schema(
+                name=cls.DESCRIPTOR.full_name, encoding="protobuf",
+                data=build_file_descriptor_set(cls).SerializeToString(deterministic=True))
+        meta = {"body": body, "position_unit": "m"}
+        self._tf = writer.register_channel(topic=TF_TOPIC, message_encoding="protobuf", schema_id=ids[FrameTransform],
+                                           metadata=meta)
+        self._point = writer.register_channel(topic=POINT_TOPIC, message_encoding="protobuf",
+                                              schema_id=ids[PointCloud], metadata=meta)
+        self._path = writer.register_channel(topic=PATH_TOPIC, message_encoding="protobuf", schema_id=ids[PointCloud],
+                                             metadata=meta)
+        self._fields = [PackedElementField(name=n, offset=4 * k, type=PackedElementField.FLOAT32)
+                        for k, n in enumerate("xyz")]
+        self._seq = {self._tf: 0, self._point: 0, self._path: 0}
+
+    def _add(self, channel: int, stamp: int, data: bytes) -> None:
+        self._writer.add_message(channel_id=channel, log_time=stamp, publish_time=stamp, data=data,
+                                 sequence=self._seq[channel])
+        self._seq[channel] += 1
+
+    def _cloud(self, stamp: int, points: np.ndarray) -> bytes:
+        msg = PointCloud(frame_id=FRAME_ID, point_stride=12, fields=self._fields,
+                         data=np.ascontiguousarray(points, dtype="<f4").tobytes())
+        msg.timestamp.seconds, msg.timestamp.nanos = divmod(stamp, 1_000_000_000)
+        msg.pose.position.SetInParent()  # the identity pose, explicitly (Rerun needs the translation present)
+        msg.pose.orientation.w = 1.0
+        return msg.SerializeToString(deterministic=True)
+
+    def path(self, stamp: int, positions: np.ndarray) -> None:
+        tracked = positions[np.isfinite(positions).all(axis=1)]
+        if tracked.shape[0]:
+            self._add(self._path, stamp, self._cloud(stamp, tracked))
+
+    def sample(self, stamp: int, position: list[float], quat: list[float] | None) -> None:
+        if not all(np.isfinite(position)):
+            return
+        tf = FrameTransform(parent_frame_id=FRAME_ID, child_frame_id=self._body)
+        tf.timestamp.seconds, tf.timestamp.nanos = divmod(stamp, 1_000_000_000)
+        tf.translation.x, tf.translation.y, tf.translation.z = position
+        q = quat if quat is not None and all(np.isfinite(quat)) else (0.0, 0.0, 0.0, 1.0)
+        tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w = q
+        self._add(self._tf, stamp, tf.SerializeToString(deterministic=True))
+        self._add(self._point, stamp, self._cloud(stamp, np.array([position])))
 
 
 MAGIC = b"\x89MCAP0\r\n"
@@ -298,7 +424,7 @@ def read_format(path: str | Path) -> dict[str, str]:
     fmt = records.get(FORMAT_METADATA)
     if fmt is None or fmt.get("format") != FORMAT:
         raise McapFormatError(path, f"not a {FORMAT} file (no {FORMAT_METADATA!r} metadata record)")
-    if fmt.get("format_version") != FORMAT_VERSION:
+    if fmt.get("format_version") not in READ_VERSIONS:
         raise McapFormatError(path, f"unsupported {FORMAT} version {fmt.get('format_version')!r}")
     return fmt
 
@@ -374,9 +500,9 @@ def _trial_from(meta: Mapping[str, str], samples: bytes, where: str) -> Trial:
     return trial
 
 
-def _check_poses(path: str | Path, trial: Trial) -> None:
-    """Check the pose channel against the exact samples (times in ns, positions, orientations)."""
-    ns = _time_ns(trial.t)
+def _check_poses(path: str | Path, trial: Trial, epoch: int = 0) -> None:
+    """Check the pose channel against the exact samples (times in ns from ``epoch``, positions, orientations)."""
+    ns = _time_ns(trial.t) + epoch
     order = np.argsort(ns, kind="stable")
     n = trial.n_samples
     got_ns = np.empty(n, dtype=np.int64)
@@ -423,7 +549,7 @@ def read_trial(path: str | Path, verify: bool = True) -> Trial:
     Raises:
         McapFormatError: not a carefulness trial log, or inconsistent.
     """
-    read_format(path)
+    fmt = read_format(path)
     meta = read_metadata(path)
     attachments = _attachments(path)
     if SAMPLES_ATTACHMENT not in attachments:
@@ -431,7 +557,10 @@ def read_trial(path: str | Path, verify: bool = True) -> Trial:
     trial = _trial_from(meta, attachments[SAMPLES_ATTACHMENT], str(path))
     if verify:
         try:
-            _check_poses(path, trial)
+            epoch = fmt.get("time_epoch_ns", "0")
+            if not epoch.isdigit():
+                raise McapFormatError(path, f"bad time_epoch_ns {epoch!r} in {FORMAT_METADATA}")
+            _check_poses(path, trial, int(epoch))
         except ValueError as exc:
             if isinstance(exc, McapFormatError):
                 raise
