@@ -1,4 +1,4 @@
-"""Log readers: OptiTrack Motive CSV, the legacy per-trial CSV layouts, and C3D.
+"""Log readers: OptiTrack Motive CSV, the legacy per-trial CSV layouts, C3D, and ROS 2 bags (MCAP or SQLite3).
 
 One entry point, :func:`read_trial`, sniffs a file's format by content, reads
 the tracked body in SI units (metres, seconds; NaN for untracked frames;
@@ -33,7 +33,7 @@ __all__ = [
 ]
 
 #: Formats :func:`read_trial` reads (values of ``Trial.source_format``).
-FORMATS = ("motive-csv", "legacy-csv", "c3d")
+FORMATS = ("motive-csv", "legacy-csv", "c3d", "rosbag2-mcap", "rosbag2-sqlite3")
 MB = 1_000_000
 
 
@@ -80,9 +80,14 @@ class _Sha256(threading.Thread):
         return self._hex
 
 
-def read_samples(path: str | Path, data: bytes, *, body: str, rate_hz: float | None = None):
+def read_samples(path: str | Path, data: bytes, *, body: str, rate_hz: float | None = None,
+                 ros_topic: str | None = None):
     """Sniff and parse a file's bytes into unvalidated :class:`~carefulness.io.validate.Samples`."""
     fmt = sniff_bytes(data[:4096], path)
+    if fmt.startswith("rosbag2-"):
+        from carefulness.io.rosbag import parse_rosbag
+
+        return parse_rosbag(data, path, body=body, fmt=fmt, ros_topic=ros_topic)
     if fmt == "motive-csv":
         from carefulness.io.motive import parse_motive
 
@@ -107,11 +112,12 @@ def read_trial(
     max_gap_s: float = 0.25,
     min_samples: int = 24,
     max_file_mb: float = 64,
+    ros_topic: str | None = None,
 ) -> Trial:
     """Read, convert and validate one trial's log.
 
     Args:
-        path: the log file (Motive CSV, legacy CSV or C3D; told apart by content).
+        path: the log file (Motive CSV, legacy CSV, C3D or a ROS 2 bag; told apart by content).
         body: the tracked rigid body (Motive; else a marker of that exact
             name) or marker label (C3D). Legacy files hold one point; it is
             recorded under this name.
@@ -124,6 +130,8 @@ def read_trial(
         max_gap_s: longest run of untracked frames between tracked ones [s].
         min_samples: fewest tracked samples that make a trial.
         max_file_mb: refuse larger files [MB = 10^6 bytes], checked before reading.
+        ros_topic: ROS 2 bags: the PoseStamped / TransformStamped topic to
+            read (the task's ``ros_topic``); None reads the ``/tf`` child frame ``body``.
 
     Returns:
         The trial, with ``source_path`` as given and ``source_sha256`` of the
@@ -137,7 +145,7 @@ def read_trial(
     path_str = str(path)
     data = _read_bounded(Path(path), max_file_mb)
     digest = _Sha256(data)  # hashes on another core while the file is parsed
-    s = read_samples(path_str, data, body=body, rate_hz=rate_hz)
+    s = read_samples(path_str, data, body=body, rate_hz=rate_hz, ros_topic=ros_topic)
     check_samples(s, path_str, max_gap_s=max_gap_s, min_samples=min_samples)
     return Trial(
         id=identity, t=s.t, position=s.position, orientation=s.orientation, frame=s.frame, rate_hz=s.rate_hz,

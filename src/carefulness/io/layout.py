@@ -17,8 +17,8 @@ from carefulness.errors import LogFormatError
 from carefulness.trial import CONDITIONS, TrialId
 
 PARTICIPANTS_TSV = "participants.tsv"
-#: Extensions of log files (case-insensitive).
-DATA_SUFFIXES = (".csv", ".c3d", ".txt")
+#: Extensions of log files (case-insensitive); ``.mcap`` and ``.db3`` are ROS 2 bags' storage files.
+DATA_SUFFIXES = (".csv", ".c3d", ".txt", ".mcap", ".db3")
 TASKS = ("handover", "pick-place")
 REQUIRED_COLUMNS = ("participant", "task")
 OPTIONAL_COLUMNS = ("synthetic", "notes")

@@ -14,18 +14,45 @@ _NUMBER = re.compile(rb"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 _NAN_INF = re.compile(rb"[+-]?(?:nan|inf|infinity)", re.IGNORECASE)
 
 
+MCAP_MAGIC = b"\x89MCAP0\r\n"
+SQLITE_MAGIC = b"SQLite format 3\x00"
+
+
+def _mcap_profile(head: bytes) -> str | None:
+    """The profile of an MCAP file's header record (opcode 0x01 right after the magic), or None if unreadable."""
+    rec = head[len(MCAP_MAGIC):]
+    if len(rec) < 13 or rec[0] != 0x01:
+        return None
+    n = int.from_bytes(rec[9:13], "little")
+    if len(rec) < 13 + n:
+        return None
+    return rec[13:13 + n].decode("utf-8", "replace")
+
+
 def sniff_bytes(head: bytes, path: str | Path = "<bytes>") -> str:
-    """Format of a file from its first bytes: ``motive-csv``, ``legacy-csv`` or ``c3d``.
+    """Format of a file from its first bytes: ``motive-csv``, ``legacy-csv``, ``c3d``, ``rosbag2-mcap`` or ``rosbag2-sqlite3``.
 
     C3D: byte 2 is 0x50 and byte 1 (the parameter block pointer) is a small
-    number. Motive: line 1 starts with ``Format Version``. Legacy: line 1 is a
-    row of numeric (or empty) fields.
+    number. ROS 2 bag, MCAP storage: the MCAP magic and a header whose profile
+    is ``ros2``. ROS 2 bag, SQLite3 storage: the SQLite magic (the reader
+    checks it is a bag). Motive: line 1 starts with ``Format Version``.
+    Legacy: line 1 is a row of numeric (or empty) fields.
 
     Raises:
-        LogFormatError: empty, or none of the three.
+        LogFormatError: empty, or none of these.
     """
     if not head:
         raise LogFormatError(path, "file is empty")
+    if head.startswith(MCAP_MAGIC):
+        profile = _mcap_profile(head)
+        if profile == "ros2":
+            return "rosbag2-mcap"
+        why = ("an MCAP file that is not a ROS 2 bag (its profile is "
+               f"{profile!r}, not 'ros2'); a carefulness trial log belongs in results/, not in logs/"
+               if profile is not None else "an MCAP file whose header cannot be read (truncated?)")
+        raise LogFormatError(path, why)
+    if head.startswith(SQLITE_MAGIC):
+        return "rosbag2-sqlite3"
     if len(head) >= 2 and head[1] == 0x50 and 1 <= head[0] < 0x20:
         return "c3d"
     if head.startswith(b"\xef\xbb\xbf"):
@@ -43,7 +70,7 @@ def sniff_bytes(head: bytes, path: str | Path = "<bytes>") -> str:
         text = first.decode("utf-8", "replace")
         text = text if len(text) <= 60 else text[:60] + "..."
         why = (f"unrecognised header {text!r}: neither a Motive CSV export (line 1 starting 'Format Version') "
-               "nor a legacy CSV (no header, rows t,x,y,z or frame,x,y,z) nor a C3D file")
+               "nor a legacy CSV (no header, rows t,x,y,z or frame,x,y,z) nor a C3D file nor a ROS 2 bag")
     raise LogFormatError(path, why, line=None if b"\0" in head[:512] else 1)
 
 
@@ -54,7 +81,7 @@ def _is_numeric_row(line: bytes) -> bool:
 
 
 def sniff_format(path: str | Path) -> str:
-    """Format of the file at ``path``: ``motive-csv``, ``legacy-csv`` or ``c3d`` (reads its first 4 KB).
+    """Format of the file at ``path`` (see :func:`sniff_bytes`; reads its first 4 KB).
 
     Raises:
         LogFormatError: unreadable, empty, or none of the three formats.

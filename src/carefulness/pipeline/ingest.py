@@ -82,7 +82,8 @@ def ingest_participant(
             continue
         base = ManifestRow(ident.participant, ident.object, ident.condition, ident.trial, rel, "ingest", "accepted")
         try:
-            trial = read_trial(path, body=body, identity=ident, task=task, synthetic=synthetic, **limits)
+            trial = read_trial(path, body=body, identity=ident, task=task, synthetic=synthetic,
+                               ros_topic=get(cfg, f"tasks.{task}").get("ros_topic"), **limits)
         except LogFormatError as err:
             rows.append(reject(base, str(err), strict=strict))
             continue
