@@ -14,6 +14,7 @@ import pytest
 from carefulness.record import (
     CLASSIFIER_COLORS,
     COLORS,
+    TRIALS_APPLICATION_ID,
     ObjectShape,
     RobotTrack,
     application_id_for,
@@ -23,6 +24,7 @@ from carefulness.record import (
     record_trial,
     recording_id_for,
     verify_rrd,
+    write_blueprint,
 )
 
 KEY = "p01/red_cup/full/3"
@@ -63,7 +65,7 @@ def make_robot(n_t: int = 40) -> RobotTrack:
     liquid = rng.uniform(-0.02, 0.02, size=(n_t, 20, 3))
     liquid[30:, :5] += np.array([0.5, 0.0, -0.3])
     return RobotTrack(
-        t=np.arange(n_t) * 0.01,
+        t=np.arange(n_t) * 0.04,  # one sample per drawn 3D frame (POSE_PERIOD_S), so every sample is drawn
         body_names=["link_1", "link_2", "gripper/base", "gripper/finger"],
         body_pos=rng.normal(size=(n_t, 4, 3)),
         body_quat=quat,
@@ -115,18 +117,27 @@ def test_verifies_and_has_entities(rrd: Path) -> None:
     assert not any(p.name.endswith(".tmp.rrd") for p in rrd.parent.iterdir())
 
 
-def test_ids_and_blueprint(rrd: Path) -> None:
+def test_ids_and_blueprint(rrd: Path, tmp_path: Path) -> None:
     from rerun.chunk import RrdReader
 
     reader = RrdReader(str(rrd))
     (store,) = reader.recordings()
     assert store.recording_id == recording_id_for(KEY)
-    assert store.application_id == application_id_for(KEY) == "carefulness:p01:red_cup:full:3"
-    (bp,) = reader.blueprints()
-    assert bp.application_id == store.application_id
-    bp_entities = {c.entity_path for c in reader.store(store=bp).stream()}
+    assert store.application_id == TRIALS_APPLICATION_ID == "carefulness"
+    assert reader.blueprints() == []  # the layout is written once per folder, not into each trial
+    assert application_id_for(KEY) == "carefulness:p01:red_cup:full:3"  # MCAP trial logs opened in Rerun
+    rbl = write_blueprint(tmp_path / "trials.rbl")
+    (bp,) = RrdReader(str(rbl)).blueprints()
+    assert bp.application_id == TRIALS_APPLICATION_ID
+    bp_entities = {c.entity_path for c in RrdReader(str(rbl)).store(store=bp).stream()}
     assert "/viewport" in bp_entities and "/time_panel" in bp_entities
-    assert sum(e.startswith("/view/") and e.count("/") == 2 for e in bp_entities) == 6  # no robot: 6 views
+    assert sum(e.startswith("/view/") and e.count("/") == 2 for e in bp_entities) == 9  # 3D x2, plots x5, text x2
+    # Embedded on request: the same layout (deterministic view ids) inside the file.
+    embedded = tmp_path / "e.rrd"
+    record_trial(embedded, trial_key=KEY, steps=make_steps(), decisions=DECISIONS, synthetic=True,
+                 robot=make_robot(), embed_blueprint=True)
+    (ebp,) = RrdReader(str(embedded)).blueprints()
+    assert {c.entity_path for c in RrdReader(str(embedded)).store(store=ebp).stream()} == bp_entities
 
 
 def test_scalar_values_and_timelines_round_trip(rrd: Path) -> None:
@@ -139,7 +150,9 @@ def test_scalar_values_and_timelines_round_trip(rrd: Path) -> None:
     np.testing.assert_array_equal(values, steps["x"].to_numpy())
     time_ns = rb.column("time").cast("int64").to_numpy()
     np.testing.assert_allclose(time_ns * 1e-9, steps["t"].to_numpy(), atol=1e-9)
-    np.testing.assert_array_equal(rb.column("frame").to_numpy(), steps["step"].to_numpy())
+    assert "frame" not in rb.schema.names  # the plots are on the time timeline; frame is on the point
+    (point,) = chunks_of(rrd, "/capture/point", "Points3D:positions")
+    np.testing.assert_array_equal(point.column("frame").to_numpy(), steps["step"].to_numpy())
 
 
 def test_point_coloured_by_leader_and_decision_markers(rrd: Path) -> None:
@@ -180,9 +193,6 @@ def test_rewrite_is_same_data(rrd: Path, tmp_path: Path) -> None:
     assert compare_rrd(rrd, again)
     from rerun.chunk import RrdReader
 
-    bp = [{c.entity_path for c in RrdReader(str(p)).store(store=RrdReader(str(p)).blueprints()[0]).stream()}
-          for p in (rrd, again)]
-    assert bp[0] == bp[1]  # deterministic view / container ids
     other = tmp_path / "other.rrd"
     record_trial(other, trial_key="p02/red_cup/empty/1", steps=make_steps(), decisions=DECISIONS, synthetic=True)
     assert RrdReader(str(other)).recordings()[0].recording_id != recording_id_for(KEY)
@@ -195,24 +205,25 @@ def test_robot_track(robot_rrd: Path) -> None:
             "/robot/object/water", "/robot/water_surface", "/robot/spilled", "/plots/robot/torque",
             "/plots/robot/tilt"} <= entities
     # The links: each shape's pose per row, posed from time 0 (the first sample again at 0, before the offset).
-    (caps,) = chunks_of(robot_rrd, "/robot/links", "Capsules3D:translations")
-    t_ns = caps.column("time").cast("int64").to_numpy()
-    np.testing.assert_allclose(t_ns * 1e-9, np.concatenate([[0.0], robot.t + 2.0]), atol=1e-9)
-    ends = np.array([v[0] for v in caps.column("Capsules3D:translations").to_pylist()])
-    np.testing.assert_allclose(ends[1:], robot.body_pos[:, 1] + [0.0, 0.0, 0.2 - 0.15], atol=1e-6)
-    np.testing.assert_allclose(ends[0], ends[1])
     (boxes,) = chunks_of(robot_rrd, "/robot/links", "Boxes3D:centers")
-    np.testing.assert_allclose(np.array([v[0] for v in boxes.column("Boxes3D:centers").to_pylist()])[1:],
-                               robot.body_pos[:, 0] + [0.0, 0.0, 0.1], atol=1e-6)
-    assert chunks_of(robot_rrd, "/robot/links", "Ellipsoids3D:half_sizes")
-    # The gripper group: its first body's pose per row, its shapes in that frame.
+    t_ns = boxes.column("time").cast("int64").to_numpy()
+    np.testing.assert_allclose(t_ns * 1e-9, np.concatenate([[0.0], robot.t + 2.0]), atol=1e-9)
+    centers = np.array([v[0] for v in boxes.column("Boxes3D:centers").to_pylist()])
+    np.testing.assert_allclose(centers[1:], robot.body_pos[:, 0] + [0.0, 0.0, 0.1], atol=1e-6)
+    np.testing.assert_allclose(centers[0], centers[1])
+    # The gripper group hangs from link_2 (the body before it): link_2's pose per row, the group's shapes
+    # (link_2's sphere and capsule, the gripper's boxes) in that frame.
     (grip,) = chunks_of(robot_rrd, "/robot/gripper", "Transform3D:translation")
     np.testing.assert_allclose(np.array(grip.column("Transform3D:translation").to_pylist())[1:, 0],
-                               robot.body_pos[:, 2], rtol=1e-6)
+                               robot.body_pos[:, 1], rtol=1e-6)
+    (caps,) = chunks_of(robot_rrd, "/robot/gripper/shapes", "Capsules3D:translations")
+    np.testing.assert_allclose(caps.column("Capsules3D:translations").to_pylist()[0][0], [0.0, 0.0, 0.05],
+                               atol=1e-6)  # the capsule's first end, in link_2's frame
+    assert chunks_of(robot_rrd, "/robot/gripper/shapes", "Ellipsoids3D:half_sizes")
     (fingers,) = chunks_of(robot_rrd, "/robot/gripper/shapes", "Boxes3D:centers")
     rel = np.array([v[1] for v in fingers.column("Boxes3D:centers").to_pylist()])
     assert rel.shape[0] <= robot.t.shape[0] + 1
-    np.testing.assert_allclose(rel[0], robot.body_pos[0, 3] - robot.body_pos[0, 2] + [0.0, 0.0, 0.05], atol=1e-6)
+    np.testing.assert_allclose(rel[0], robot.body_pos[0, 3] - robot.body_pos[0, 1] + [0.0, 0.0, 0.05], atol=1e-6)
     # Torques: 7 per row from the robot's start, plus an empty row at time 0 (the plot spans the whole trial).
     (tau,) = chunks_of(robot_rrd, "/plots/robot/torque", "Scalars:scalars")
     rows = sorted(zip(tau.column("time").cast("int64").to_pylist(), tau.column("Scalars:scalars").to_pylist()))
@@ -228,6 +239,23 @@ def test_robot_track(robot_rrd: Path) -> None:
     assert [len(v) for v in spilled.column("Points3D:positions").to_pylist()] == [5] * 10
     (radii,) = chunks_of(robot_rrd, "/robot/spilled", "Points3D:radii")
     assert radii.column("Points3D:radii").to_pylist()[0] == [pytest.approx(0.005)] * 5  # the track's own radius
+
+
+def test_3d_drawn_at_25_hz_plots_at_the_track_rate(tmp_path: Path) -> None:
+    from carefulness.record import POSE_PERIOD_S, _pose_samples
+
+    t = np.arange(251) * 0.02  # the simulation's 50 Hz track
+    drawn = _pose_samples(t)
+    assert POSE_PERIOD_S == 0.04 and drawn.tolist() == list(range(0, 251, 2))
+    assert _pose_samples(np.arange(10) * 0.03).tolist() == [0, 2, 3, 4, 6, 7, 8, 9]  # first in each 40 ms, and the last
+    robot = make_robot()
+    robot = RobotTrack(**{**{k: getattr(robot, k) for k in robot.__dataclass_fields__}, "t": np.arange(40) * 0.02})
+    path = tmp_path / "r.rrd"
+    record_trial(path, trial_key=KEY, steps=make_steps(), decisions=DECISIONS, synthetic=False, robot=robot)
+    (boxes,) = chunks_of(path, "/robot/links", "Boxes3D:centers")
+    assert boxes.num_rows == 1 + 20 + 1  # time 0, every second sample, and the last one
+    (tau,) = chunks_of(path, "/plots/robot/torque", "Scalars:scalars")
+    assert tau.num_rows == 1 + 40
 
 
 def test_objects_drawn_as_themselves(tmp_path: Path) -> None:
@@ -267,7 +295,7 @@ def test_size_of_a_trial_recording(tmp_path: Path) -> None:
     robot.body_pos[:, 7:] = robot.body_pos[:, 7:8]  # the gripper moves rigidly
     path = tmp_path / "big.rrd"
     record_trial(path, trial_key=KEY, steps=make_steps(170), decisions=DECISIONS, synthetic=True, robot=robot)
-    assert path.stat().st_size < 300 * 1024
+    assert path.stat().st_size < 200 * 1024
 
 
 def test_bad_inputs(tmp_path: Path) -> None:
@@ -303,7 +331,7 @@ def test_robot_runs_side_by_side(tmp_path: Path) -> None:
     assert not any(e.startswith(("/plots", "/robot", "/info")) for e in entities)
     (tr,) = chunks_of(path, "/not_careful/robot/gripper", "Transform3D:translation")
     np.testing.assert_allclose(np.array(tr.column("Transform3D:translation").to_pylist())[1:, 0],
-                               runs["not_careful"].body_pos[:, 2], rtol=1e-6)
+                               runs["not_careful"].body_pos[:, 1], rtol=1e-6)
     np.testing.assert_allclose(tr.column("time").cast("int64").to_numpy()[1:] * 1e-9, runs["not_careful"].t + 2.0,
                                atol=1e-9)
     from rerun.chunk import RrdReader

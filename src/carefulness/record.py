@@ -13,45 +13,61 @@ plain data (a polars frame of per-step values, a dict of decisions, a
 Identity
     * recording id: ``uuid5(RECORDING_NAMESPACE, trial_key)``, the same for every
       write of the same trial (see :func:`recording_id_for`);
-    * application id: ``carefulness:<participant>:<object>:<condition>:<trial>``
-      (see :func:`application_id_for`). Rerun 0.41 requires application ids to
-      be *entry names* (``[A-Za-z0-9_\\-: \\[\\]]``) and rewrites any other id
-      (e.g. one with ``/``) into a hashed form, so the key's ``/`` become ``:``
-      and other characters become ``_``. The recording *name* property holds
-      the trial key itself (or the title).
+    * application id: :data:`TRIALS_APPLICATION_ID` (``carefulness``) for every
+      trial, so that one blueprint (:func:`trial_blueprint`, written once per
+      folder as ``trials.rbl`` by :func:`write_blueprint`) lays out all of them,
+      and a participant's trials open side by side in one viewer;
+    * recording name: the trial key (or the title).
+    :func:`application_id_for` gives the per-trial id
+    ``carefulness:<participant>:<object>:<condition>:<trial>`` (an entry name, as
+    Rerun 0.41 requires) used for MCAP trial logs opened in Rerun.
+
+Why the blueprint is not in each file: Rerun 0.41 stores every chunk with its
+own Arrow schema and an entry in the file's footer, about 3 KiB each; a
+blueprint of nine views is about 30 chunks, 60 to 90 KiB, more than a trial's
+data. Each entity is likewise sent as few chunks as possible: all of its
+columns at once, the poses of all of a kind of shape as instance columns of
+one entity, rows that would draw the same thing left out.
 
 Timelines
     * ``time``: duration [s] from motion onset (the ``t`` column; the robot's
       sim time plus :attr:`RobotTrack.time_offset_s`);
-    * ``frame``: sequence, the trial's ``step`` column (not used by robot data).
+    * ``frame``: sequence, the trial's ``step`` column, on the tracked point, the
+      events and the decisions (not on the plots, nor the robot).
 
-Entity tree (trial part; about 15 entities)::
+Entity tree (trial part)::
 
-    /info                          TextDocument (static): trial, synthetic note, decisions
-    /log                           TextLog at the decision times (+ synthetic note at t0)
+    /info                          TextDocument (static): trial, colour key, synthetic note, decisions
+    /log                           TextLog: synthetic note at t0, each decision (with its
+                                   P(careful)), the robot's start
     /capture/path                  LineStrips3D (static): tracked point path [m], capture
                                    frame, one strip per run of the leading belief
                                    (blue not careful, orange careful, grey tie)
     /capture/point                 Points3D over time: the tracked point, coloured by leader
     /plots/x                       Scalars: x [m], distance to target
-    /plots/xdot/measured           Scalars: measured xdot [m/s]
-    /plots/xdot/f_careful          Scalars: careful model f_careful(x) [m/s]
-    /plots/xdot/f_not_careful      Scalars: not-careful model f_not_careful(x) [m/s]
-    /plots/belief/paper_careful    Scalars: paper classifier b_careful
-    /plots/belief/paper_not_careful Scalars: paper classifier b_not_careful
-    /plots/belief/llr_careful      Scalars: LLR classifier P(careful)   (if present)
-    /plots/belief/baseline_careful Scalars: baseline P(careful)         (if present)
-    /plots/belief/decision/<name>  Scalars + SeriesPoints: one marker per decided
-                                   classifier at its decision time, value = its
-                                   P(careful) there
+    /plots/xdot                    Scalars, 3 series: measured xdot, f_careful(x), f_not_careful(x) [m/s]
+    /plots/belief                  Scalars, one series per classifier: P(careful) (the
+                                   paper's b_careful, llr, baseline), in the classifier's colour
+    /plots/belief/decision/<name>  Scalars + SeriesPoints: the classifier's decision, a
+                                   diamond in its colour at its P(careful) then
 
-Robot part (when a :class:`RobotTrack` is given; one entity per body)::
+The plots of the person carry one empty row at the robot's end, and the
+robot's plots one at time 0, so every plot spans the whole trial.
 
-    /robot/bodies/<body>           Transform3D over time (world frame of the sim) plus
-                                   the body's static shapes (Boxes3D / Ellipsoids3D /
-                                   Capsules3D in the body frame)
-    /robot/cup                     Transform3D over time + static Cylinders3D
-    /robot/liquid                  Points3D over time (world frame)     (if present)
+Robot part (when a :class:`RobotTrack` is given), sim world frame [m]; posed
+from time 0 (its first sample also at time 0) while the person moves; the 3D
+streams at 25 Hz (:data:`POSE_PERIOD_S`), the plots at the track's rate::
+
+    /robot/links                   the shapes of the bodies of no group, static sizes
+                                   (Capsules3D / Boxes3D / Ellipsoids3D) and their world
+                                   poses per row as instance columns
+    /robot/<group>                 Transform3D per row: the body the group hangs from (``gripper``: link7)
+    /robot/<group>/shapes          the group's shapes in that frame, sent when they move
+    /robot/object                  Transform3D per row: the simulated cup's pose
+    /robot/object/<shape>[_k]      the object as itself (:class:`ObjectShape`), static
+    /robot/object/water            Cylinders3D: the water left in the vessel, when it changes
+    /robot/water_surface           Cylinders3D: a thin disc, level in the world, at the water's height
+    /robot/spilled                 Points3D: the liquid spheres out of the vessel, from the first spill
     /plots/robot/torque            Scalars, 7 series: joint torques [N m]
     /plots/robot/tilt              Scalars: gripper tilt from upright [deg]
 
@@ -94,10 +110,16 @@ from carefulness.io.atomic import atomic_path
 from carefulness.trial import CONDITION_LABELS
 
 __all__ = [
+    "BLUEPRINT_FILE",
+    "CLASSIFIER_COLORS",
+    "COLORS",
+    "DEFAULT_OBJECT",
+    "ObjectShape",
     "RECORDING_NAMESPACE",
     "RobotTrack",
     "Shape",
     "SimTrack",
+    "TRIALS_APPLICATION_ID",
     "application_id_for",
     "compare_rrd",
     "read_rrd",
@@ -105,9 +127,15 @@ __all__ = [
     "record_trial",
     "recording_id_for",
     "rerun_cli",
+    "trial_blueprint",
     "verify_rrd",
+    "write_blueprint",
 ]
 
+#: The application id of every trial recording (one blueprint, :func:`trial_blueprint`, applies to all).
+TRIALS_APPLICATION_ID = "carefulness"
+#: File name of the trial blueprint written beside a folder of recordings.
+BLUEPRINT_FILE = "trials.rbl"
 #: Namespace of the deterministic recording ids (uuid5 of the trial key).
 RECORDING_NAMESPACE = uuid.uuid5(uuid.NAMESPACE_URL, "https://carefulness/rrd/trial")
 
@@ -144,6 +172,9 @@ _APP_ID_BAD = re.compile(r"[^A-Za-z0-9_\- \[\]]")
 _APP_ID_OK = re.compile(r"[A-Za-z0-9_\-: \[\]]+")
 #: Colour of the water in the cup and of the spilled drops (RGBA).
 WATER_COLOR = (40, 120, 230, 150)
+#: The robot, the object and the water are drawn at 25 Hz [s between drawn samples]: every second sample of
+#: the 50 Hz track (the plots keep every sample). Smooth to the eye at half the size of the 3D streams.
+POSE_PERIOD_S = 0.04
 #: Poses that moved less than this are not sent again [m, and quaternion components].
 _POSE_TOL = 1e-5
 #: The same for the shapes of a group (the gripper's fingers in the gripper's frame, which jitter in contact).
@@ -486,46 +517,58 @@ def _decision_row(steps_col: np.ndarray, t: np.ndarray, decision: Mapping[str, A
     return row, None if time is None else float(time)
 
 
-def _blueprint(trial_key: str, robot: RobotTrack | None, classifiers: Sequence[str], t_motion: float,
-               t_end: float) -> rrb.Blueprint:
-    """Three columns: the 3D views; the person's plots; the robot's plots with the trial's text and events.
+def trial_blueprint(*, robot: bool = True, classifiers: Sequence[str] = ("paper", "llr", "baseline")) -> rrb.Blueprint:
+    """The layout of every trial recording: the 3D views; the person's plots; the robot's plots, events and text.
 
+    One blueprint for all trials (application id :data:`TRIALS_APPLICATION_ID`),
+    written once beside the recordings (:func:`write_blueprint`) instead of into
+    each file, where it would cost more than the data (about 5 KiB per view).
     The colour keys are in the panels' names, where the colours are; legends
     are hidden where a name already says it, so no legend hides a series or
-    a decision marker. Every plot spans the whole trial (its series carry a
-    NaN row at the other phase's end), so the person's and the robot's
+    a decision marker. Every plot spans the whole trial (its series carry an
+    empty row at the other phase's end), so the person's and the robot's
     plots share one time range.
     """
     no_legend = rrb.PlotLegend(visible=False)
-    key = ", ".join(f"{n} {_COLOR_NAMES[n]}" for n in classifiers)
-    person = f"person, 0 to {t_motion:.2f} s"
+    key = ", ".join(f"{n} {_COLOR_NAMES.get(n, n)}" for n in classifiers)
     capture = rrb.Spatial3DView(
         origin="/capture", name="Person: tracked point, capture frame; path blue = not careful leads, "
         "orange = careful leads")
     series = [
-        rrb.TimeSeriesView(origin="/plots/x", name=f"x: distance to target [m] ({person})"),
+        rrb.TimeSeriesView(origin="/plots/x", name="x: distance to target [m] (the person's motion)"),
         rrb.TimeSeriesView(origin="/plots/xdot", name="xdot [m/s]: measured grey, f_careful(x) orange, "
                            "f_not_careful(x) blue", plot_legend=no_legend),
         rrb.TimeSeriesView(origin="/plots/belief", name=f"P(careful): {key}; diamonds = decisions",
                            axis_y=rrb.ScalarAxis(range=(-0.02, 1.02)), plot_legend=no_legend),
     ]
     text = rrb.Tabs(rrb.TextLogView(origin="/log", name="Events"), rrb.TextDocumentView(origin="/info", name="Trial"))
-    if robot is None:
+    if not robot:
         root: Any = rrb.Horizontal(rrb.Vertical(capture, text, row_shares=[3, 2]), rrb.Vertical(*series),
                                    column_shares=[2, 3])
     else:
-        start = f"robot, from {robot.time_offset_s:.2f} s"
         world = rrb.Spatial3DView(origin="/robot", name="Robot, sim world frame: object, water blue, spilled drops")
         robot_plots = rrb.Vertical(
-            rrb.TimeSeriesView(origin="/plots/robot/torque", name=f"joint torques [N m] ({start})"),
-            rrb.TimeSeriesView(origin="/plots/robot/tilt", name=f"gripper tilt from upright [deg] ({start})"),
+            rrb.TimeSeriesView(origin="/plots/robot/torque", name="joint torques [N m] (the robot, after the motion)"),
+            rrb.TimeSeriesView(origin="/plots/robot/tilt", name="gripper tilt from upright [deg] (the robot)"),
             text,
             row_shares=[3, 2, 2],
         )
         root = rrb.Horizontal(rrb.Vertical(capture, world, row_shares=[2, 3]), rrb.Vertical(*series), robot_plots,
                               column_shares=[4, 3, 3])
-    _number_blueprint(root, uuid.uuid5(RECORDING_NAMESPACE, f"blueprint/{trial_key}"))
+    _number_blueprint(root, uuid.uuid5(RECORDING_NAMESPACE, f"blueprint/{TRIALS_APPLICATION_ID}/{int(robot)}"))
     return rrb.Blueprint(root, rrb.TimePanel(timeline="time", expanded=True), collapse_panels=True)
+
+
+def write_blueprint(path: str | Path, *, robot: bool = True) -> Path:
+    """Write :func:`trial_blueprint` as a Rerun blueprint file (``.rbl``) at ``path``, atomically; returns the path.
+
+    Open it with the recordings (``rerun results/rrd/p01/*/*/*.rrd results/rrd/p01/trials.rbl``, or
+    ``carefulness view``): it applies to every recording of :data:`TRIALS_APPLICATION_ID`.
+    """
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        trial_blueprint(robot=robot).save(TRIALS_APPLICATION_ID, tmp)
+    return path
 
 
 def _number_blueprint(root: Any, namespace: uuid.UUID) -> None:
@@ -560,6 +603,15 @@ def _changed_rows(values: np.ndarray, tol: float = _POSE_TOL, first: int = 0) ->
             keep.append(i)
             last = row
     return np.array(keep, dtype=np.int64)
+
+
+def _pose_samples(t: np.ndarray, period: float | None = None) -> np.ndarray:
+    """Indices of the samples drawn in 3D: the first of each :data:`POSE_PERIOD_S` interval, and the last sample."""
+    period = POSE_PERIOD_S if period is None else period
+    if t.size == 0:
+        return np.zeros(0, dtype=np.int64)
+    _, first = np.unique(np.floor((t - t[0]) / period + 1e-9).astype(np.int64), return_index=True)
+    return np.union1d(first, [t.size - 1]).astype(np.int64)
 
 
 def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -648,17 +700,21 @@ def _log_robot(rec: rr.RecordingStream, robot: RobotTrack, *, root: str = "/robo
     :func:`record_robot_runs` both use it. When the run starts after time 0
     (``time_offset_s > 0``), its first pose is also sent at time 0, so the
     robot and the object stand ready while the person moves. Bodies named
-    ``<group>/<name>`` (the gripper's) are drawn in the frame of the group's
-    first body; their shapes are sent again only when they move in that
-    frame (the fingers, while the gripper opens or closes).
+    ``<group>/<name>`` (the gripper's) are drawn in the frame of the body
+    listed just before them (the arm's last link, which joins the group), or
+    of the group's first body; their shapes are sent again only when they
+    move in that frame (the fingers, while the gripper opens or closes).
     """
     obj = obj or DEFAULT_OBJECT
     offset = float(robot.time_offset_s)
     t = robot.t + offset
     pre = offset > 0.0
-    times = np.concatenate([[0.0], t]) if pre else t
+    drawn = _pose_samples(robot.t)
+    times = np.concatenate([[0.0], t[drawn]]) if pre else t[drawn]
 
     def padded(a: np.ndarray) -> np.ndarray:
+        """The drawn samples of a per-sample array, with the first one again at time 0 when the run starts later."""
+        a = a[drawn]
         return np.concatenate([a[:1], a], axis=0) if pre else a
 
     def index(rows: np.ndarray) -> list[rr.TimeColumn]:
@@ -670,7 +726,10 @@ def _log_robot(rec: rr.RecordingStream, robot: RobotTrack, *, root: str = "/robo
     loose: list[int] = []
     for b, name in enumerate(robot.body_names):
         if "/" in name:
-            groups.setdefault(name.split("/", 1)[0], []).append(b)
+            group = groups.setdefault(name.split("/", 1)[0], [])
+            if not group and loose and loose[-1] == b - 1:
+                group.append(loose.pop())  # the body the group hangs from (the arm's last link) is its frame
+            group.append(b)
         else:
             loose.append(b)
     color = robot.body_color
@@ -682,7 +741,8 @@ def _log_robot(rec: rr.RecordingStream, robot: RobotTrack, *, root: str = "/robo
         p, q = _shape_poses(flat, body_pos, body_quat)
         rows = _changed_rows(np.concatenate([p, q], axis=2), first=int(pre))
         rec.send_columns(entity, indexes=index(rows), columns=_shape_columns(flat, kinds, p, q, rows))
-    # A group: the frame of its first body per row, its shapes in that frame when they move.
+    # A group: the frame of the body it hangs from (else its first body) per row, its shapes in that frame when
+    # they move.
     for group, members in groups.items():
         entity = f"{root}/{rr.escape_entity_path_part(group)}"
         f = members[0]
@@ -795,6 +855,7 @@ def record_trial(
     title: str | None = None,
     robot: RobotTrack | None = None,
     obj: ObjectShape | None = None,
+    embed_blueprint: bool = False,
 ) -> None:
     """Write one trial's Rerun recording to ``path`` (``.rrd``), atomically.
 
@@ -821,6 +882,9 @@ def record_trial(
         robot: optional simulated robot run, logged under ``/robot``.
         obj: how the handled object looks (the config's ``objects:`` entry);
             default a see-through cylinder of the simulated cup's size.
+        embed_blueprint: also put :func:`trial_blueprint` into the file
+            (about 60 KiB more); by default it is written once per folder
+            (:func:`write_blueprint`) and given to the viewer with the files.
 
     Raises:
         ValueError: a required column is missing or the frame is empty.
@@ -846,10 +910,10 @@ def record_trial(
 
     with atomic_path(path) as tmp:
         rec = rr.RecordingStream(
-            application_id_for(trial_key), recording_id=recording_id_for(trial_key), send_properties=False,
+            TRIALS_APPLICATION_ID, recording_id=recording_id_for(trial_key), send_properties=False,
         )
         rec.set_log_time_enabled(False)
-        rec.save(tmp, default_blueprint=_blueprint(trial_key, robot, present, t_motion, t_end))
+        rec.save(tmp, default_blueprint=trial_blueprint(robot=robot is not None) if embed_blueprint else None)
         rec.send_recording_name(title or trial_key)
 
         rec.log("/info", rr.TextDocument(
@@ -868,9 +932,8 @@ def record_trial(
                 positions=pos[finite], colors=_leader_colors(lead[finite]), radii=np.full(int(finite.sum()), 0.01)))
 
         # Time series: one entity per plot, all its series in one row per step (+ a NaN row at the trial's end).
-        if t_end > t_motion:
-            index = [rr.TimeColumn("time", duration=np.append(t, t_end)),
-                     rr.TimeColumn("frame", sequence=np.append(step, step[-1]))]
+        # (on the time timeline only: the frame timeline is on the point, the events and the decisions)
+        index = [rr.TimeColumn("time", duration=np.append(t, t_end) if t_end > t_motion else t)]
         _send_scalar(rec, "/plots/x", index, col("x"), "x [m]", _SERIES_COLORS["x"])
         _send_series(rec, "/plots/xdot", index, [col("xdot"), col("f_careful"), col("f_not_careful")],
                      ["xdot measured", "f_careful(x)", "f_not_careful(x)"],

@@ -20,7 +20,7 @@ from carefulness.config import get
 from carefulness.errors import StageError
 from carefulness.io.tables import read_parquet, write_parquet
 from carefulness.progress import progress
-from carefulness.record import ObjectShape, RobotTrack, record_trial
+from carefulness.record import BLUEPRINT_FILE, ObjectShape, RobotTrack, record_trial, write_blueprint
 from carefulness.robot.modes import modes_from_config
 from carefulness.robot.pick_place import FILL_LEVELS, simulate_pick_place
 from carefulness.robot.scene import SHELF_TOP_Z, TABLE_TOP_Z
@@ -64,8 +64,9 @@ def robot_participant(
 ) -> int:
     """Every trial of one participant: the robot handles the cup as the classifier decided.
 
-    Writes one Rerun recording per trial under ``rrd_dir`` and one outcome
-    row per trial to ``outcomes``. Returns the number of trials.
+    Writes one Rerun recording per trial under ``rrd_dir`` (with the layout
+    of all of them, ``trials.rbl``) and one outcome row per trial to
+    ``outcomes``. Returns the number of trials.
     """
     replay_dir, rrd_dir = Path(replay_dir), Path(rrd_dir)
     if not replay_dir.is_dir():
@@ -79,6 +80,7 @@ def robot_participant(
     record_every = int(get(cfg, "robot.record_every"))
     objects = {name: ObjectShape.from_config(name, entry) for name, entry in (cfg.get("objects") or {}).items()}
     rrd_dir.mkdir(parents=True, exist_ok=True)
+    write_blueprint(rrd_dir / BLUEPRINT_FILE)  # the layout of all the participant's recordings, once
     rows = []
     files = sorted(replay_dir.glob("*/*/*.parquet"))
     with progress(f"robot {replay_dir.name}", len(files)) as bar:
