@@ -74,7 +74,8 @@ def test_robot_participant_handles_each_trial_as_decided(tmp_path: Path, cfg) ->
     assert cup_position(origin, "handover", cfg)[:2] == tuple(cfg["robot"]["pick_center"])
     rrd = tmp_path / "rrd" / "p01" / "red-cup" / "full" / "1.rrd"
     entities = verify_rrd(rrd)
-    assert "/robot/cup" in entities and "/plots/belief/paper_careful" in entities
+    assert "/robot/object" in entities and "/plots/belief" in entities
+    assert (tmp_path / "rrd" / "p01" / "trials.rbl").is_file()  # the layout of the participant's recordings
 
 
 
