@@ -114,7 +114,7 @@ def test_help_lists_commands(w) -> None:
 
     names = [c.name or c.callback.__name__.replace("_", "-") for c in app.registered_commands]
     names += [g.name for g in app.registered_groups]
-    assert set(names) == {"ingest", "inspect", "export", "synth", "robot", "stage", "bench"}
+    assert set(names) == {"ingest", "inspect", "export", "view", "synth", "robot", "stage", "bench"}
     for name in names:
         assert f" {name} " in res.stdout, name
 
@@ -238,3 +238,22 @@ def test_cli_import_is_lazy(tmp_path: Path) -> None:
     res = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=60)
     assert res.returncode == 0, res.stderr
     assert res.stdout.strip() == ""
+
+
+def test_view_opens_a_trial_or_a_participant_with_the_trials_blueprint(tmp_path: Path) -> None:
+    """`carefulness view` (dry run): trial keys, folders and files, with the folder's trials.rbl."""
+    from carefulness.record import write_blueprint
+
+    rrd = tmp_path / "results" / "rrd" / "p01"
+    for rel in ("red-cup/full/1.rrd", "red-cup/empty/2.rrd"):
+        (rrd / rel).parent.mkdir(parents=True, exist_ok=True)
+        (rrd / rel).write_bytes(b"")
+    write_blueprint(rrd / "trials.rbl")
+    one = ok(cli("view", "p01/red-cup/full/1", "--dry-run", cwd=tmp_path)).stdout.split()
+    assert one[1:] == ["results/rrd/p01/red-cup/full/1.rrd", "results/rrd/p01/trials.rbl"]
+    every = ok(cli("view", "results/rrd/p01", "--dry-run", "--web", "--port", "9200", cwd=tmp_path)).stdout.split()
+    assert every[1:6] == ["--serve-web", "--web-viewer-port", "9200", "--port", "9201"]
+    assert every[6:] == ["results/rrd/p01/red-cup/empty/2.rrd", "results/rrd/p01/red-cup/full/1.rrd",
+                         "results/rrd/p01/trials.rbl"]
+    res = cli("view", "p02/red-cup/full/1", "--dry-run", cwd=tmp_path)
+    assert_one_error_line(res, "results/rrd/p02/red-cup/full/1.rrd")

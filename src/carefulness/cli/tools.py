@@ -1,4 +1,4 @@
-"""The commands a user runs by hand: ingest one file, inspect or export a trial log, write the demo cohort."""
+"""The commands a user runs by hand: ingest one file, inspect or export a trial log, view recordings, write the demo cohort."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ app = typer.Typer()
 
 @app.command()
 def ingest(
-    file: Annotated[Path, typer.Argument(help="A log file: Motive CSV export, legacy per-trial CSV or C3D.")],
+    file: Annotated[Path, typer.Argument(help="A log file: Motive CSV export, legacy per-trial CSV, C3D or a ROS 2 bag (.mcap, .db3).")],
     output: Annotated[Path, typer.Option("-o", "--output", help="The MCAP trial log to write.")],
     body: Annotated[Optional[str], typer.Option(help="The tracked rigid body or marker (default: the config's, by task).")] = None,
     participant: Annotated[Optional[str], typer.Option(help="The participant, if the path does not follow the logs/ layout.")] = None,
@@ -78,6 +78,72 @@ def export(
         raise CarefulnessError("the output must end in .csv or .parquet", path=output)
     mcap.export_samples(file, output)
     echo(f"{output}")
+
+
+@app.command()
+def view(
+    targets: Annotated[list[str], typer.Argument(help="Recordings: .rrd or .mcap files, folders (every .rrd below), or trial keys participant/object/condition/trial (under --results).")],
+    results: Annotated[Path, typer.Option(help="The results folder trial keys are looked up in.")] = Path("results"),
+    web: Annotated[bool, typer.Option("--web", help="Serve Rerun's web viewer on this machine instead of opening the native viewer.")] = False,
+    port: Annotated[int, typer.Option(help="With --web: the web viewer's port (the data's is the next one).")] = 9090,
+    dry_run: Annotated[bool, typer.Option("--dry-run", help="Print the rerun command line and exit.")] = False,
+) -> None:
+    """Open trial recordings in one Rerun viewer, laid out by the trials' blueprint (trials.rbl).
+
+    A participant at once: ``carefulness view results/rrd/p01``; one trial:
+    ``carefulness view p01/red-cup/full/1``; an MCAP trial log opens under
+    its trial's application id.
+    """
+    import subprocess
+    import tempfile
+
+    from carefulness.errors import CarefulnessError
+    from carefulness.record import BLUEPRINT_FILE, application_id_for, rerun_cli, write_blueprint
+
+    files: list[Path] = []
+    for target in targets:
+        path = Path(target)
+        if not path.exists() and not path.suffix:
+            path = results / "rrd" / f"{target.strip('/')}.rrd"
+        if path.is_dir():
+            found = sorted(path.rglob("*.rrd"))
+            if not found:
+                raise CarefulnessError("no .rrd recordings in this folder", path=path)
+            files += found
+        elif path.is_file() and path.suffix.lower() in (".rrd", ".mcap"):
+            files.append(path)
+        else:
+            raise CarefulnessError("not a recording (.rrd, .mcap), a folder of them, or a trial key with a "
+                                   f"recording under {results / 'rrd'}", path=path)
+    work = Path(tempfile.mkdtemp(prefix="carefulness-view-"))
+    opened: list[Path] = []
+    for f in files:
+        if f.suffix.lower() == ".mcap":  # named after its trial: converted with the trial's application id
+            from carefulness.io import mcap
+
+            meta = mcap.read_metadata(f)
+            key = "/".join(meta.get(k, "") for k in ("participant", "object", "condition", "trial"))
+            out = work / f"{len(opened)}_{f.stem}.rrd"
+            if not dry_run:
+                subprocess.run([rerun_cli(), "mcap", "convert", str(f), "-o", str(out), "--application-id",
+                                application_id_for(key)], check=True, capture_output=True)
+            opened.append(out)
+        else:
+            opened.append(f)
+    blueprints = sorted({p for f in files if f.suffix.lower() == ".rrd"
+                         for p in [next((d / BLUEPRINT_FILE for d in f.parents if (d / BLUEPRINT_FILE).is_file()),
+                                        None)] if p is not None})
+    if any(f.suffix.lower() == ".rrd" for f in files) and not blueprints:
+        blueprints = [write_blueprint(work / BLUEPRINT_FILE)]
+    cmd = [rerun_cli(), *map(str, opened), *map(str, blueprints[:1])]
+    if web:
+        cmd[1:1] = ["--serve-web", "--web-viewer-port", str(port), "--port", str(port + 1)]
+    if dry_run:
+        echo(" ".join(cmd))
+        return
+    if web:
+        echo(f"http://127.0.0.1:{port}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{port + 1}%2Fproxy (Ctrl-C to stop)")
+    subprocess.run(cmd, check=False)
 
 
 @app.command()
