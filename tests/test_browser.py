@@ -11,7 +11,8 @@ until the panels are populated (or a generous time-out passes).
 Checks, on a 1600 x 1000 viewport, by colour counts in the panels' regions:
 
 * a handover and a pick-and-place ``.rrd`` of the real pipeline (a trial of
-  the bundled cohort, simulated robot included): the person's 3D view shows
+  the bundled cohort, simulated robot included), opened as ``carefulness
+  view`` opens it (with the folder's ``trials.rbl``): the person's 3D view shows
   the path in the leading-belief colours; the robot's 3D view shows the grey
   robot and the object's colour; each plot column shows its series' colours;
   the text column is not blank. Screenshots at the start, the middle and the
@@ -185,14 +186,26 @@ class Viewer:
     def wait_for(self, ready, what: str) -> np.ndarray:
         """Screenshots until ``ready(image)`` holds; fails with the last one's path after :data:`LOAD_TIMEOUT_S`."""
         deadline = time.monotonic() + LOAD_TIMEOUT_S
+        image = np.zeros((HEIGHT, WIDTH, 3), dtype=np.uint8)
         while True:
-            image = self.browser.screenshot()
+            try:
+                image = self.browser.screenshot()
+            except RuntimeError as exc:  # the page is still being replaced by the navigation
+                if "Not attached" not in str(exc) or time.monotonic() > deadline:
+                    raise
+                time.sleep(2)
+                continue
             if ready(image):
                 return image
             if time.monotonic() > deadline:
                 path = keep(image, f"timeout-{what}")
                 pytest.fail(f"{what}: the page did not show it within {LOAD_TIMEOUT_S:.0f} s (last screenshot {path})")
             time.sleep(3)
+
+    def step(self, before: np.ndarray) -> np.ndarray:
+        """Press the right arrow (one time step) and wait until the time field shows another time."""
+        self.browser.key("ArrowRight", "ArrowRight", 39)
+        return self.wait_for(lambda im: changed(im, before, TIME_FIELD), "a time step")
 
     def close(self) -> None:
         self.browser.close()
@@ -236,10 +249,32 @@ def busy(part: np.ndarray) -> float:
     return float((np.abs(gray - np.median(gray)) > 25).mean())
 
 
+#: The time panel's play button and current-time field (fractions of the viewport: x0, x1, y0, y1).
+PLAY_BUTTON = (0.006, 0.024, 0.855, 0.875)
+TIME_FIELD = (0.165, 0.29, 0.855, 0.875)
+
+
+def changed(image: np.ndarray, before: np.ndarray, where: tuple[float, float, float, float]) -> bool:
+    return not np.array_equal(region(image, *where), region(before, *where))
+
+
+def moved(image: np.ndarray, before: np.ndarray, where: tuple[float, float, float, float]) -> int:
+    """Pixels of a region that changed clearly between two screenshots."""
+    diff = np.abs(region(image, *where).astype(np.int32) - region(before, *where).astype(np.int32)).max(axis=-1)
+    return int((diff > 40).sum())
+
+
 def saturated(part: np.ndarray) -> int:
     """Pixels with a clear colour (not grey, white or black): data drawn on the viewer's grey UI."""
     p = part.astype(np.int32)
     return int(((p.max(axis=-1) - p.min(axis=-1)) > 60).sum())
+
+
+def robot_grey(part: np.ndarray) -> int:
+    """Pixels of the robot's shaded grey (its shapes are (200, 200, 210), lit): grey, darker than the background."""
+    p = part.astype(np.int32)
+    mean = p.mean(axis=-1)
+    return int((((p.max(axis=-1) - p.min(axis=-1)) < 22) & (mean > 80) & (mean < 215)).sum())
 
 
 def count(part: np.ndarray, rgb: tuple[int, int, int], tol: int = 40) -> int:
@@ -264,11 +299,11 @@ def trial_checks(image: np.ndarray) -> dict[str, bool]:
 
     person, robot = region(image, *PERSON_3D), region(image, *ROBOT_3D)
     path_pixels = count(person, COLORS["careful"]) + count(person, COLORS["not_careful"])
-    robot_grey = count(robot, (200, 200, 210), 18)
+    grey = robot_grey(robot)
     belief = region(image, *BELIEF_PLOT)
     return {
         "person 3D: the path in leader colours": path_pixels > 300,
-        "robot 3D: the robot": robot_grey > 3000,
+        "robot 3D: the robot": grey > 5000 and robot_grey(person) < 500,
         "x plot: a dark series": count(region(image, *X_PLOT), (60, 60, 60), 30) > 150,
         "xdot plot: measured and both models": all(
             count(region(image, *XDOT_PLOT), c, 45) > 60 for c in (COLORS["careful"], COLORS["not_careful"])),
@@ -310,10 +345,11 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
     if all((own / t).exists() for t in targets):
         return own
     out = tmp_path_factory.mktemp("results")
-    snakemake = Path(sys.executable).parent / "snakemake"
-    proc = subprocess.run([str(snakemake), "--cores", "2", "--quiet", "--config", f"results={out}", "--",
-                           *[str(out / t) for t in targets]], cwd=REPO, capture_output=True, text=True,
-                          timeout=1800, check=False)
+    bin_dir = Path(sys.executable).parent
+    env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}"}  # rules call `carefulness`
+    proc = subprocess.run([str(bin_dir / "snakemake"), "--cores", "2", "--nolock", "--quiet", "--directory",
+                           str(REPO), "--config", f"results={out}", "--", *[str(out / t) for t in targets]],
+                          cwd=REPO, env=env, capture_output=True, text=True, timeout=1800, check=False)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     return out
 
@@ -349,7 +385,8 @@ def test_trial_recording_in_the_browser(tmp_path: Path, results: Path, participa
 
     rrd, t_motion = _robot_trial(tmp_path, results, participant, obj, condition)
     shape = ObjectShape.from_config(obj, load(REPO / "workflow" / "config.yaml")["objects"][obj])
-    viewer = Viewer([rrd], tmp_path)
+    # As `carefulness view` opens it: the recording with its folder's blueprint (trials.rbl).
+    viewer = Viewer([rrd, tmp_path / "rrd" / "trials.rbl"], tmp_path)
     name = f"{participant}-{obj}-{condition}"
     try:
         end = viewer.wait_for(lambda im: all(trial_checks(im).values()), f"{name} panels")
@@ -357,20 +394,38 @@ def test_trial_recording_in_the_browser(tmp_path: Path, results: Path, participa
         checks = trial_checks(end)
         assert all(checks.values()), checks
         assert object_pixels(end, shape.color) > 80, "the object is not drawn in its own colour"
-        # The start: pause, step once past the end (the cursor wraps to the start), then keep stepping.
+        # The start: pause, step once past the end (the cursor wraps to the start), then step on, 20 ms a
+        # press, to the middle of the person's motion (the robot waits) and to the middle of the whole trial
+        # (the robot moves the object).
+        from carefulness.record import read_rrd
+
+        t_end = max(float(rb.column("time").cast("int64").to_numpy().max()) * 1e-9
+                    for e, rb in read_rrd(rrd) if e == "/plots/robot/torque" and "time" in rb.schema.names)
         b = viewer.browser
-        b.key(" ", "Space", 32)
-        b.key("ArrowRight", "ArrowRight", 39)
-        start = viewer.wait_for(lambda im: not np.array_equal(im, end), f"{name} start")
+        b.key(" ", "Space", 32)  # pause: the play button changes
+        paused = viewer.wait_for(lambda im: changed(im, end, PLAY_BUTTON), f"{name} pause")
+        # One step past the end wraps the cursor to the start (waited for on the page: the time field changes).
+        start = viewer.step(paused)
         keep(start, f"{name}-start")
-        for _ in range(int(0.5 * t_motion / 0.02)):  # the middle of the person's motion, in 20 ms steps
-            b.key("ArrowRight", "ArrowRight", 39)
-            time.sleep(0.15)
-        middle = viewer.wait_for(lambda im: not np.array_equal(im, start), f"{name} middle")
-        keep(middle, f"{name}-middle")
-        # The robot stands posed and waiting from the start: robot pixels at the start and in the middle.
-        for image in (start, middle):
-            assert count(region(image, *ROBOT_3D), (200, 200, 210), 18) > 3000
+        shots = {"start": start}
+        # Then play and pause: in the person's motion (the robot waits), and once the robot has moved the
+        # object (its view changed from the start's: waited for on the page). The viewer takes no mouse
+        # input here and a key step is 20 ms, so where it pauses is approximate: the time field in each
+        # screenshot says where.
+        b.key(" ", "Space", 32)
+        playing = viewer.wait_for(lambda im: changed(im, start, TIME_FIELD), f"{name} playing")
+        time.sleep(0.5 * t_motion)
+        b.key(" ", "Space", 32)
+        shots["person-middle"] = viewer.wait_for(lambda im: changed(im, playing, PLAY_BUTTON), f"{name} pause")
+        keep(shots["person-middle"], f"{name}-person-middle")
+        b.key(" ", "Space", 32)
+        moving = viewer.wait_for(lambda im: moved(im, start, ROBOT_3D) > 20000, f"{name} the robot moving")
+        b.key(" ", "Space", 32)
+        shots["middle"] = viewer.wait_for(lambda im: changed(im, moving, PLAY_BUTTON), f"{name} pause")
+        keep(shots["middle"], f"{name}-middle")
+        # The robot stands posed and waiting from the start: robot pixels in every screenshot.
+        for label, image in shots.items():
+            assert robot_grey(region(image, *ROBOT_3D)) > 5000, label
     finally:
         viewer.close()
 
