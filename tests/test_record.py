@@ -242,12 +242,12 @@ def test_robot_track(robot_rrd: Path) -> None:
 
 
 def test_3d_drawn_at_25_hz_plots_at_the_track_rate(tmp_path: Path) -> None:
-    from carefulness.record import POSE_PERIOD_S, _pose_samples
+    from carefulness.record import POSE_PERIOD_S, pose_samples
 
     t = np.arange(251) * 0.02  # the simulation's 50 Hz track
-    drawn = _pose_samples(t)
+    drawn = pose_samples(t)
     assert POSE_PERIOD_S == 0.04 and drawn.tolist() == list(range(0, 251, 2))
-    assert _pose_samples(np.arange(10) * 0.03).tolist() == [0, 2, 3, 4, 6, 7, 8, 9]  # first in each 40 ms, and the last
+    assert pose_samples(np.arange(10) * 0.03).tolist() == [0, 2, 3, 4, 6, 7, 8, 9]  # first in each 40 ms, and the last
     robot = make_robot()
     robot = RobotTrack(**{**{k: getattr(robot, k) for k in robot.__dataclass_fields__}, "t": np.arange(40) * 0.02})
     path = tmp_path / "r.rrd"

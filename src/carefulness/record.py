@@ -115,6 +115,7 @@ __all__ = [
     "COLORS",
     "DEFAULT_OBJECT",
     "ObjectShape",
+    "POSE_PERIOD_S",
     "RECORDING_NAMESPACE",
     "RobotTrack",
     "Shape",
@@ -127,6 +128,7 @@ __all__ = [
     "record_trial",
     "recording_id_for",
     "rerun_cli",
+    "pose_samples",
     "trial_blueprint",
     "verify_rrd",
     "write_blueprint",
@@ -605,7 +607,7 @@ def _changed_rows(values: np.ndarray, tol: float = _POSE_TOL, first: int = 0) ->
     return np.array(keep, dtype=np.int64)
 
 
-def _pose_samples(t: np.ndarray, period: float | None = None) -> np.ndarray:
+def pose_samples(t: np.ndarray, period: float | None = None) -> np.ndarray:
     """Indices of the samples drawn in 3D: the first of each :data:`POSE_PERIOD_S` interval, and the last sample."""
     period = POSE_PERIOD_S if period is None else period
     if t.size == 0:
@@ -709,7 +711,7 @@ def _log_robot(rec: rr.RecordingStream, robot: RobotTrack, *, root: str = "/robo
     offset = float(robot.time_offset_s)
     t = robot.t + offset
     pre = offset > 0.0
-    drawn = _pose_samples(robot.t)
+    drawn = pose_samples(robot.t)
     times = np.concatenate([[0.0], t[drawn]]) if pre else t[drawn]
 
     def padded(a: np.ndarray) -> np.ndarray:
