@@ -11,7 +11,7 @@ rule robot:
         outcomes=f"{RESULTS}/robot/{{participant}}.parquet",
     params:
         code=CODE_VERSION,
-        settings=settings("robot", "conditions"),
+        settings=settings("robot", "conditions", "objects"),
     conda:
         ENV
     log:

@@ -1,4 +1,4 @@
-"""Log readers: OptiTrack Motive CSV, the legacy per-trial CSV layouts, and C3D.
+"""Log readers: OptiTrack Motive CSV, the legacy per-trial CSV layouts, C3D, and ROS 2 bags (MCAP or SQLite3).
 
 One entry point, :func:`read_trial`, sniffs a file's format by content, reads
 the tracked body in SI units (metres, seconds; NaN for untracked frames;
@@ -37,7 +37,7 @@ __all__ = [
 ]
 
 #: Formats :func:`read_trial` reads (values of ``Trial.source_format``).
-FORMATS = ("motive-csv", "legacy-csv", "c3d")
+FORMATS = ("motive-csv", "legacy-csv", "c3d", "rosbag2-mcap", "rosbag2-sqlite3")
 MB = 1_000_000
 
 
@@ -85,10 +85,15 @@ class _Sha256(threading.Thread):
 
 
 def read_samples(
-    path: str | Path, data: bytes, *, body: str, rate_hz: float | None = None, legacy_frame_column: str = "ticks"
+    path: str | Path, data: bytes, *, body: str, rate_hz: float | None = None, legacy_frame_column: str = "ticks",
+    ros_topic: str | None = None,
 ):
     """Sniff and parse a file's bytes into unvalidated :class:`~carefulness.io.validate.Samples`."""
     fmt = sniff_bytes(data[:4096], path)
+    if fmt.startswith("rosbag2-"):
+        from carefulness.io.rosbag import parse_rosbag
+
+        return parse_rosbag(data, path, body=body, fmt=fmt, ros_topic=ros_topic)
     if fmt == "motive-csv":
         from carefulness.io.motive import parse_motive
 
@@ -116,11 +121,12 @@ def read_trial(
     legacy_frame_column: str = "ticks",
     label: str | None = None,
     plausibility: Plausibility | None = None,
+    ros_topic: str | None = None,
 ) -> Trial:
     """Read, convert and validate one trial's log.
 
     Args:
-        path: the log file (Motive CSV, legacy CSV or C3D; told apart by content).
+        path: the log file (Motive CSV, legacy CSV, C3D or a ROS 2 bag; told apart by content).
         body: the tracked rigid body (Motive; else a marker of that exact
             name) or marker label (C3D). Legacy files hold one point; it is
             recorded under this name.
@@ -141,6 +147,8 @@ def read_trial(
         plausibility: the limits of what a human arm in a capture volume can
             do (positions, speed, acceleration; the config's ``ingest``
             section, ``Plausibility.from_config``); None skips that check.
+        ros_topic: ROS 2 bags: the PoseStamped / TransformStamped topic to
+            read (the task's ``ros_topic``); None reads the ``/tf`` child frame ``body``.
 
     Returns:
         The trial, with ``source_path`` as given and ``source_sha256`` of the
@@ -154,7 +162,8 @@ def read_trial(
     path_str = str(path)
     data = _read_bounded(Path(path), max_file_mb)
     digest = _Sha256(data)  # hashes on another core while the file is parsed
-    s = read_samples(path_str, data, body=body, rate_hz=rate_hz, legacy_frame_column=legacy_frame_column)
+    s = read_samples(path_str, data, body=body, rate_hz=rate_hz, legacy_frame_column=legacy_frame_column,
+                     ros_topic=ros_topic)
     check_samples(s, path_str, max_gap_s=max_gap_s, min_samples=min_samples)
     if plausibility is not None:
         check_plausible(s, path_str, plausibility)

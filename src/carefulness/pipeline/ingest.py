@@ -92,7 +92,8 @@ def ingest_participant(
             continue
         try:
             trial = read_trial(path, body=body, identity=ident, task=task, synthetic=synthetic,
-                               label=known[ident.condition].label, **limits)
+                               label=known[ident.condition].label,
+                               ros_topic=get(cfg, f"tasks.{task}").get("ros_topic"), **limits)
         except LogFormatError as err:
             rows.append(reject(base, str(err), strict=strict))
             continue

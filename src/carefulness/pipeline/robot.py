@@ -21,7 +21,7 @@ from carefulness.config import conditions, get
 from carefulness.errors import StageError
 from carefulness.io.tables import read_parquet, write_parquet
 from carefulness.progress import progress
-from carefulness.record import RobotTrack, record_trial
+from carefulness.record import BLUEPRINT_FILE, ObjectShape, RobotTrack, record_trial, write_blueprint
 from carefulness.robot.modes import modes_from_config
 from carefulness.robot.pick_place import simulate_pick_place
 from carefulness.robot.scene import SHELF_TOP_Z, TABLE_TOP_Z
@@ -75,8 +75,8 @@ def robot_participant(
 ) -> int:
     """Every trial of one participant: the robot handles the cup as the classifier decided.
 
-    Writes one Rerun recording per trial under ``rrd_dir`` and one outcome
-    row per trial to ``outcomes``: exactly the trials of ``predictions``.
+    Writes one Rerun recording per trial under ``rrd_dir`` (with the layout
+    of all of them, ``trials.rbl``) and one outcome row per trial to ``outcomes``: exactly the trials of ``predictions``.
     Returns the number of trials.
 
     Raises:
@@ -110,7 +110,9 @@ def robot_participant(
     place = tuple(float(v) for v in get(cfg, "robot.place")) + (SHELF_TOP_Z,)
     record_every = int(get(cfg, "robot.record_every"))
     fills = {name: c.fill for name, c in conditions(cfg).items()}
+    objects = {name: ObjectShape.from_config(name, entry) for name, entry in (cfg.get("objects") or {}).items()}
     rrd_dir.mkdir(parents=True, exist_ok=True)
+    write_blueprint(rrd_dir / BLUEPRINT_FILE)  # the layout of all the participant's recordings, once
     rows = []
     files = sorted(replay_dir.glob("*/*/*.parquet"))
     with progress(f"robot {replay_dir.name}", len(files)) as bar:
@@ -137,7 +139,9 @@ def robot_participant(
                 steps=steps,
                 decisions=decisions,
                 synthetic=bool(steps["synthetic"][0]),
-                robot=RobotTrack.from_track(res.track, time_offset_s=t_start) if res.track is not None else None,
+                robot=(RobotTrack.from_track(res.track, time_offset_s=t_start, fill=fills[c])
+                       if res.track is not None else None),
+                obj=objects.get(o),
             )
             t_rec = time.perf_counter() - t0 - t_sim
             summary = res.summary()
