@@ -21,10 +21,20 @@ PARTICIPANTS = ("p03", "p07")
 STILL = "p03/mug/empty/still.csv"
 
 
-def truth_rejects(participants) -> set[str]:
-    """Files the generator says a reader must reject (logs/synthetic_truth.tsv)."""
+#: Kinds of intended bad file that ingest accepts and the kinematics stage rejects (the notes column of
+#: logs/synthetic_truth.tsv starts with the kind): a frozen marker that jumps back, a wrist that hardly moves.
+KINEMATICS_REJECTS = ("damaged:", "near-static:")
+
+
+def truth_rejects(participants, stage: str | None = None) -> set[str]:
+    """Files the generator says a reader must reject (logs/synthetic_truth.tsv); ``stage``: only those the
+    ``ingest`` or the ``kinematics`` stage rejects."""
     with (REPO / "logs" / "synthetic_truth.tsv").open(encoding="utf-8") as fh:
-        return {r["path"] for r in csv.DictReader(fh, delimiter="\t") if r["participant"] in participants and r["reject"]}
+        rows = [r for r in csv.DictReader(fh, delimiter="\t") if r["participant"] in participants and r["reject"]]
+    if stage is not None:
+        kinematic = {r["path"] for r in rows if r["reject"].startswith(KINEMATICS_REJECTS)}
+        rows = [r for r in rows if (r["path"] in kinematic) == (stage == "kinematics")]
+    return {r["path"] for r in rows}
 
 
 def make_logs(root: Path, participants=PARTICIPANTS, objects=None) -> Path:

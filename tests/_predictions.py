@@ -36,6 +36,7 @@ def pred_row(participant, obj, condition, trial, classifier, predicted, *, split
         "classifier": classifier, "predicted_label": predicted,
         "p_careful": (0.9 if predicted == C else 0.1 if predicted == NC else 0.5) if p_careful is None else p_careful,
         "decided": decided, "decision_label": decision_label,
+        "first_step": 0,
         "decision_step": int(round(decision_time * RATE)) if decided else None,
         "decision_time_s": float(decision_time) if decided else None,
         "decision_p": (0.9 if decision_label == C else 0.1) if decided else None,

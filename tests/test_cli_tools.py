@@ -119,7 +119,7 @@ def test_help_lists_commands(w) -> None:
 
     names = [c.name or c.callback.__name__.replace("_", "-") for c in app.registered_commands]
     names += [g.name for g in app.registered_groups]
-    assert set(names) == {"ingest", "inspect", "export", "synth", "robot", "stage", "bench"}
+    assert set(names) == {"ingest", "inspect", "export", "synth", "robot", "stage", "bench", "readme-results"}
     for name in names:
         assert f" {name} " in res.stdout, name
 

@@ -372,10 +372,11 @@ def test_5_a_split_without_one_label_stops_at_start(workflow_runs, tmp_path: Pat
 def test_5_other_config_mistakes_stop_at_start_naming_the_key(workflow_runs) -> None:
     assert start_errors(_dry(workflow_runs, "kinematics={rate: 60}", "selection={objective: [mle]}", "seed=-3")) == [
         "error: config key 'kinematics.rate' (did you mean 'kinematics.rate_hz'?) is unknown; the keys of "
-        "'kinematics' are frozen_frames, glitch_frames, glitch_jump_m, main_fraction, merge_gap_s, min_duration_s, "
-        "min_reach_m, offset_speed, onset_speed, rate_hz, reversal_window_s, savgol_order, savgol_window_s",
-        "error: config key 'selection.objective[0]': 'mle' is not one of likelihood, mse",
+        "'kinematics' are causal_order, causal_window_s, frozen_frames, glitch_frames, glitch_jump_m, main_fraction, "
+        "merge_gap_s, min_duration_s, min_reach_m, offset_speed, onset_speed, rate_hz, reversal_window_s, "
+        "savgol_order, savgol_window_s",
         "error: config key 'seed': -3 is less than the minimum of 0",
+        "error: config key 'selection.objective[0]': 'mle' is not one of likelihood, mse",
     ]
     logs = workflow_runs["logs"]
     assert start_errors(_dry(workflow_runs, f"results={logs / 'out'}")) == [

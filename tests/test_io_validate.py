@@ -16,6 +16,7 @@ import yaml
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+from _cohort import truth_rejects
 from carefulness.errors import LogFormatError
 from carefulness.io import read_trial
 from carefulness.io.layout import identity_from_path
@@ -78,7 +79,8 @@ def test_every_demo_file_and_the_real_fixture_get_the_same_verdict_with_the_plau
         if with_check != without:
             differ.append((str(f), with_check))
     assert differ == []
-    assert accepted == len(files) - 5  # the five files the cohort rejects on purpose
+    # the files the cohort makes ingest reject on purpose (the others it rejects, kinematics does)
+    assert accepted == len(files) - len(truth_rejects(_tasks(), "ingest"))
     assert _outcome(FIXTURE, plausible=True, body="Rigid Body 1") == "accepted"
 
 
@@ -186,8 +188,8 @@ def test_a_c3d_file_outside_the_volume_names_the_frame(tmp_path: Path) -> None:
 
 def test_a_frame_rate_10x_too_high_is_rejected_on_the_acceleration(tmp_path: Path) -> None:
     """Time stamps 10x too short (a rate the file does not state): 10x the speed, 100x the acceleration."""
-    src = LOGS / "p03" / "red-cup" / "empty" / "5_right.csv"
-    bad = tmp_path / "5_right.csv"
+    src = LOGS / "p03" / "red-cup" / "empty" / "1_right.csv"  # a whole handover (5_right is near-static)
+    bad = tmp_path / "1_right.csv"
     _offset_legacy(src, bad, 0.0, time_scale=0.1)
     with pytest.raises(LogFormatError) as info:
         _read(bad, plausible=True)

@@ -45,7 +45,7 @@ def test_every_file_in_manifest_exactly_once(run) -> None:
 
 def test_intended_bad_files_rejected_with_reason(run) -> None:
     rejected = {r.source: r for p in PARTICIPANTS for r in run["ingest"][p] if r.status == "rejected"}
-    want = truth_rejects(PARTICIPANTS)
+    want = truth_rejects(PARTICIPANTS, "ingest")
     assert want, "the demo cohort has bad files for p03"
     assert set(rejected) == want
     for src, r in rejected.items():
@@ -65,7 +65,8 @@ def test_accepted_files_have_mcap_with_identity(run, cfg) -> None:
             assert out == (run["res"] / "mcap" / p / r.object / r.condition / f"{r.trial}.mcap").resolve()
             assert out.is_file() and r.reason == ""
             n += 1
-    assert n == 20 + 30 + 1 - len(truth_rejects(PARTICIPANTS))
+    n_files = sum(len(discover_trials(run["logs"], p)) for p in PARTICIPANTS)
+    assert n_files > 40 and n == n_files - len(truth_rejects(PARTICIPANTS, "ingest"))
     # spot-check the contents of one of each task
     tr = mcap.read_trial(run["res"] / "mcap" / "p07" / "blue-mug" / "full" / "3.mcap")
     assert (tr.id.participant, tr.id.object, tr.id.condition, tr.id.trial) == ("p07", "blue-mug", "full", "3")

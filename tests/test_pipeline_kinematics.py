@@ -106,8 +106,9 @@ def test_kinematics_manifest_covers_accepted(run) -> None:
         assert sorted(_key(r) for r in kin) == accepted
         assert all(r.stage == "kinematics" for r in kin)
     bad = [r for p in PARTICIPANTS for r in run["kin"][p] if r.status == "rejected"]
-    assert [r.source for r in bad] == [STILL]
-    assert bad[0].reason.startswith(STILL + ": ") and len(bad[0].reason) > len(STILL) + 10
+    assert sorted(r.source for r in bad) == sorted({STILL} | truth_rejects(PARTICIPANTS, "kinematics"))
+    for r in bad:
+        assert r.reason.startswith(r.source + ": ") and len(r.reason) > len(r.source) + 10
 
 
 def test_trials_are_accepted_minus_kinematics_rejections(run) -> None:
@@ -138,7 +139,9 @@ def test_rejected_tsv_lists_both_stages(run) -> None:
     by_source = {r.source: r.stage for r in rows}
     assert len(by_source) == len(rows)
     assert by_source[STILL] == "kinematics"
-    assert {s for s, st in by_source.items() if st == "ingest"} == truth_rejects(PARTICIPANTS)
+    assert {s for s, st in by_source.items() if st == "ingest"} == truth_rejects(PARTICIPANTS, "ingest")
+    assert {s for s, st in by_source.items() if st == "kinematics"} == (
+        {STILL} | truth_rejects(PARTICIPANTS, "kinematics"))
     # every input file is accounted for: in trials.parquet or in rejected.tsv, not both
     trials = pl.read_parquet(run["res"] / "trial_summary.parquet")
     in_trials = {f"{p}/{o}/{c}/{t}" for p, o, c, t in trials.select("participant", "object", "condition", "trial").iter_rows()}

@@ -125,7 +125,11 @@ def _validator(schema: dict[str, Any]) -> Any:
 
 
 def _dotted(path: Any) -> str:
-    return ".".join(str(p) for p in path)
+    """A config key path as a user writes it: ``selection.objective[0]``."""
+    out = ""
+    for p in path:
+        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else str(p))
+    return out
 
 
 def _known(schema: dict[str, Any]) -> list[str]:
