@@ -96,6 +96,7 @@ COMMANDS = (
     "stage ingest", "stage kinematics", "stage collect", "stage fold-data", "stage fit", "stage replay",
     "stage robot", "stage fig2", "stage fig4", "stage reality", "stage report-classifiers", "stage report-robot",
     "stage summary", "bench classifier", "bench replay", "bench outcomes", "bench table", "readme-results",
+    "view",
 )
 
 
@@ -189,6 +190,8 @@ def _stage_cases(f: dict[str, Path]) -> dict[str, tuple[tuple[object, ...], Path
     cases["stage-robot-replay-missing"] = (("stage", "robot", f["missing"], "--predictions", f["text"],
                                             "--rrd-dir", out / "rrd", "--outcomes", out / "o.parquet", *cfg),
                                            f["missing"])
+    cases["view-not-a-recording"] = (("view", f["text"], "--dry-run"), f["text"])
+    cases["view-folder-without-recordings"] = (("view", f["empty"], "--dry-run"), f["empty"])
     return cases
 
 
