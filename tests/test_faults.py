@@ -401,7 +401,7 @@ def test_6_a_broken_mcap_says_why(capsys, tmp_path: Path, workflow_runs, kind: s
     manifest = tmp_path / "ingest" / "p01.tsv"
     manifest.parent.mkdir()
     manifest.write_text("participant\tobject\tcondition\ttrial\tsource\tstage\tstatus\treason\toutput\n"
-                        f"p01\tred-cup\tfull\t1\tp01/red-cup/full/1.csv\tingest\taccepted\t\t../p01/red-cup/full/1.mcap\n")
+                        "p01\tred-cup\tfull\t1\tp01/red-cup/full/1.csv\tingest\taccepted\t\t../p01/red-cup/full/1.mcap\n")
     lines = {
         "inspect": one_error(capsys, "inspect", bad),
         "export": one_error(capsys, "export", bad, "-o", tmp_path / "x.csv"),

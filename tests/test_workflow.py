@@ -193,3 +193,43 @@ def test_adding_a_participant_runs_only_its_jobs(wf) -> None:
     assert "fit" not in aggregate and "train_set" not in aggregate  # a test participant does not refit
     assert {"trials", "report_classifiers"} <= aggregate
     assert aggregate <= {"trials", "report_classifiers", "fig2", "fig4"}, aggregate
+
+
+def test_a_participant_recorded_as_ros2_bags_runs_through_the_whole_workflow(tmp_path: Path) -> None:
+    """A participant whose trials are ROS 2 bags (both storages, /tf) dropped into logs/: ingest to the robot."""
+    import numpy as np
+
+    from _rosbag import write_bag
+    from carefulness.io import mcap, read_trial
+    from carefulness.trial import TrialId
+
+    logs = tmp_path / "logs"
+    shutil.copytree(REPO / "logs" / "p01", logs / "p01")
+    bags = []
+    for i, (cond, n) in enumerate((("empty", "1"), ("empty", "2"), ("full", "1"), ("full", "2"))):
+        src = read_trial(REPO / "logs" / "p01" / "red-cup" / cond / f"{n}.csv", body="wrist",
+                         identity=TrialId("p01", "red-cup", cond, n))
+        ok = np.isfinite(src.position).all(axis=1)
+        storage = ("mcap", "db3")[i % 2]
+        f = write_bag(tmp_path / "bags" / f"{cond}{n}", storage, "tf",
+                      motion_=(src.t[ok] - src.t[ok][0], src.position[ok], src.orientation[ok]))
+        (logs / "r01" / "mug" / cond).mkdir(parents=True, exist_ok=True)
+        bags.append(shutil.copy(f, logs / "r01" / "mug" / cond / f"{n}{f.suffix}"))
+    participants_tsv(logs, ("p01",))
+    with (logs / "participants.tsv").open("a", encoding="utf-8") as fh:
+        fh.write("r01\thandover\tno\tROS 2 bags (rosbag2 MCAP and SQLite3)\n")
+    res = tmp_path / "results"
+    out = snakemake(logs, res, target=[str(res / "report" / "predictions.csv"), str(res / "rrd" / "r01")])
+    assert out.returncode == 0, out.stderr[-4000:]
+    ingest = pl.read_csv(res / "ingest" / "r01.tsv", separator="\t", schema_overrides={"trial": pl.String})
+    assert ingest["status"].to_list() == ["accepted"] * 4, ingest
+    for cond, n in (("empty", "1"), ("full", "2")):
+        meta = mcap.read_metadata(res / "mcap" / "r01" / "mug" / cond / f"{n}.mcap")
+        assert meta["source_format"].startswith("rosbag2-"), meta
+    pred = pl.read_csv(res / "report" / "predictions.csv", schema_overrides={"trial": pl.String})
+    mine = pred.filter((pl.col("participant") == "r01") & (pl.col("fold") == "paper") & (pl.col("mode") == "causal"))
+    assert sorted(set(mine.select("condition", "trial").iter_rows())) == [
+        ("empty", "1"), ("empty", "2"), ("full", "1"), ("full", "2")]
+    assert set(mine["split"]) == {"test"} and mine["p_careful"].is_finite().all()
+    assert sorted(p.relative_to(res / "rrd" / "r01").as_posix() for p in (res / "rrd" / "r01").rglob("*.rrd")) == [
+        "mug/empty/1.rrd", "mug/empty/2.rrd", "mug/full/1.rrd", "mug/full/2.rrd"]
