@@ -335,21 +335,23 @@ PARTICIPANTS = ("p01", "p07")
 
 @pytest.fixture(scope="module")
 def results(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A results folder with the replays of p01 (handover) and p07 (pick and place) of the bundled cohort.
+    """A results folder with the replays of p01 (handover) and p07 (pick and place) of the bundled cohort:
+    the workflow run for just those targets on a copy of the two (p01 trains the paper's fold), with the small
+    selection grids of the workflow tests. Never the repository's own ``results/``, which may be stale."""
+    from _workflow import SMALL, SPLIT, env, participants_tsv
 
-    The workflow's own ``results/`` if it has them, else the workflow run for just those targets (ingest and
-    kinematics of the training participants and of p07, the SEDS fit, the replays) into a temporary folder.
-    """
-    own = REPO / "results"
+    base = tmp_path_factory.mktemp("browser")
+    logs = base / "logs"
+    for p in PARTICIPANTS:
+        shutil.copytree(REPO / "logs" / p, logs / p)
+    participants_tsv(logs, PARTICIPANTS)
+    out = base / "results"
     targets = [f"replay/{p}" for p in PARTICIPANTS] + [f"predictions/{p}.parquet" for p in PARTICIPANTS]
-    if all((own / t).exists() for t in targets):
-        return own
-    out = tmp_path_factory.mktemp("results")
     bin_dir = Path(sys.executable).parent
-    env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ.get('PATH', '')}"}  # rules call `carefulness`
     proc = subprocess.run([str(bin_dir / "snakemake"), "--cores", "2", "--nolock", "--quiet", "--directory",
-                           str(REPO), "--config", f"results={out}", "--", *[str(out / t) for t in targets]],
-                          cwd=REPO, env=env, capture_output=True, text=True, timeout=1800, check=False)
+                           str(REPO), "--config", f"logs={logs}", f"results={out}", SPLIT, *SMALL, "--",
+                           *[str(out / t) for t in targets]],
+                          cwd=REPO, env=env(), capture_output=True, text=True, timeout=1800, check=False)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     return out
 
@@ -366,8 +368,14 @@ def _robot_trial(tmp_path: Path, results: Path, participant: str, obj: str, cond
     shutil.copy(src, one / src.name)
     from carefulness.config import load
 
+    import polars as pl
+
     cfg = load(REPO / "workflow" / "config.yaml")
-    robot_participant(tmp_path / "replay" / participant, pred, cfg, tmp_path / "rrd", tmp_path / "robot.parquet")
+    # the predictions of that trial only: the robot stage checks that the replay folder holds exactly them
+    one_pred = tmp_path / "predictions.parquet"
+    pl.read_parquet(pred).filter((pl.col("object") == obj) & (pl.col("condition") == condition)
+                                 & (pl.col("trial") == src.stem)).write_parquet(one_pred)
+    robot_participant(tmp_path / "replay" / participant, one_pred, cfg, tmp_path / "rrd", tmp_path / "robot.parquet")
     (rrd,) = (tmp_path / "rrd").rglob("*.rrd")
     import polars as pl
 
@@ -435,7 +443,7 @@ def test_mcap_trial_log_shows_the_motion(tmp_path: Path) -> None:
     from carefulness.io.layout import identity_from_path
 
     src = REPO / "logs" / "p07" / "blue-mug" / "full" / "1.csv"
-    trial = read_trial(src, body="cup", identity=identity_from_path(src), task="pick-place")
+    trial = read_trial(src, body="cup", identity=identity_from_path(src, REPO / "logs"), task="pick-place")
     path = tmp_path / "1.mcap"
     mcap.write_trial(trial, path, raw=src.read_bytes(), raw_name=src.name)
     check = subprocess.run([str(rerun_binary()), "mcap", "check", str(path)], capture_output=True, text=True,

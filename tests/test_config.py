@@ -296,7 +296,7 @@ def test_unknown_and_missing_keys_are_named_with_a_suggestion(shipped: dict, sch
     bad["classifer"] = {}
     assert _messages(schema_problems(bad, schema)) == [
         "config key 'classifer' (did you mean 'classifier'?) is unknown; the keys at the top level are classifier, "
-        "conditions, evaluation, ingest, kinematics, logs, models, results, robot, seed, selection, split, strict, "
+        "conditions, evaluation, ingest, kinematics, logs, models, objects, results, robot, seed, selection, split, strict, "
         "tasks",
         "config key 'models' is missing (see workflow/config.yaml)",
         "config key 'ingest.max_gap' (did you mean 'ingest.max_gap_s'?) is unknown; the keys of 'ingest' are "

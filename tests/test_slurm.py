@@ -5,8 +5,8 @@ on this machine, ``AuthType=auth/none``, so no munge key is needed) is started
 for the test; the workflow runs on a small cohort (p01, handover, the training
 participant, and p07, pick and place, with the robot) once with the SLURM
 profile and once locally, and every output file (Parquet, CSV, MCAP, JSON,
-TSV; not the logs, the benchmark timings or the .rrd files, whose ids Rerun
-stamps) must be byte-identical.
+TSV; not the logs, the benchmark timings or the .rrd and .rbl files, whose ids
+Rerun stamps) must be byte-identical.
 
 The cluster needs root (slurmd starts the jobs as their user) and the
 packages (``.ci/run`` installs them: ``apt-get install slurm-wlm``); without
@@ -168,11 +168,12 @@ def _snakemake(logs: Path, results: Path, *extra: str) -> subprocess.CompletedPr
 
 
 def _outputs(results: Path) -> dict[str, bytes]:
-    """Every output file by relative path, but the logs, the benchmark timings and the .rrd recordings."""
+    """Every output file by relative path, but the logs, the benchmark timings and the Rerun files (.rrd
+    recordings, .rbl blueprints: Rerun stamps their chunks with time-based ids)."""
     out = {}
     for f in sorted(results.rglob("*")):
         rel = f.relative_to(results)
-        if f.is_file() and rel.parts[0] not in ("logs", "benchmarks") and f.suffix != ".rrd":
+        if f.is_file() and rel.parts[0] not in ("logs", "benchmarks") and f.suffix not in (".rrd", ".rbl"):
             out[rel.as_posix()] = f.read_bytes()
     return out
 

@@ -87,29 +87,29 @@ def collect(
 @app.command("fold-data")
 def fold_data(
     fold: Annotated[str, typer.Argument(help="The fold's name (paper, lopo-<participant>, pool).")],
-    participant: Annotated[list[str], typer.Option(help="A training participant of the fold (repeat for each).")],
-    steps: Annotated[list[Path], typer.Option(help="A training participant's per-step table (repeat for each).")],
-    stream: Annotated[list[Path], typer.Option(help="A training participant's causal streams (repeat for each).")],
     output: Annotated[Path, typer.Option("-o", "--output", help="The fold's training steps to write (Parquet).")],
     stream_out: Annotated[Path, typer.Option(help="The fold's training streams to write (Parquet).")],
+    participant: Annotated[Optional[list[str]], typer.Option(help="A training participant of the fold (repeat for each; none: a fold without training participants, written empty and later marked untrained).")] = None,
+    steps: Annotated[Optional[list[Path]], typer.Option(help="A training participant's per-step table (repeat for each).")] = None,
+    stream: Annotated[Optional[list[Path]], typer.Option(help="A training participant's causal streams (repeat for each).")] = None,
     object: Annotated[Optional[list[str]], typer.Option("--object", help="A training object (repeat; default: every object).")] = None,
 ) -> None:
     """The fold's training trials: its participants' labelled trials, offline steps and causal streams."""
     from carefulness.pipeline.models import fold_data as run
     from carefulness.split import Fold
 
-    spec = Fold(fold, tuple(participant), tuple(object) if object else None, None)
-    n = run(spec, steps, stream, output, stream_out)
+    spec = Fold(fold, tuple(participant or ()), tuple(object) if object else None, None)
+    n = run(spec, steps or [], stream or [], output, stream_out)
     echo(f"{output}: {n} training trials of fold {fold}")
 
 
 @app.command("fit")
 def fit(
     fold: Annotated[str, typer.Argument(help="The fold's name (paper, lopo-<participant>, pool).")],
-    participant: Annotated[list[str], typer.Option(help="A training participant of the fold (repeat for each).")],
     train: Annotated[Path, typer.Option(help="The fold's training steps (results/folds/<fold>/train.parquet).")],
     stream: Annotated[Path, typer.Option(help="The fold's training streams (results/folds/<fold>/train_stream.parquet).")],
     out_dir: Annotated[Path, typer.Option("-o", "--out-dir", help="The fold's folder: models/, selection.json, selection.csv.")],
+    participant: Annotated[Optional[list[str]], typer.Option(help="A training participant of the fold (repeat for each; none: the fold is written untrained).")] = None,
     object: Annotated[Optional[list[str]], typer.Option("--object", help="A training object (repeat; default: every object).")] = None,
     config: ConfigOpt = None,
     settings: SettingsOpt = None,
@@ -118,7 +118,7 @@ def fit(
     from carefulness.pipeline.models import select_and_fit
     from carefulness.split import Fold
 
-    spec = Fold(fold, tuple(participant), tuple(object) if object else None, None)
+    spec = Fold(fold, tuple(participant or ()), tuple(object) if object else None, None)
     chosen = select_and_fit(spec, train, stream, load_config(config, settings), out_dir)
     echo(f"{out_dir}: " + ", ".join(f"{k} {v}" for k, v in sorted(chosen.items())
                                     if k not in ("participants", "objects", "fold", "selected_by")))
