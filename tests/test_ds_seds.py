@@ -19,43 +19,58 @@ from _ds_data import reaching_1d, spiral
 from carefulness.ds import SEDS, GMRParams, rollout, select_n_components_bic
 
 # The analytic gradient is checked on the private objective itself (no public face has it).
-from carefulness.ds.seds import _Layout, _objective
+from carefulness.ds.seds import RATE_CAP, VAR_CAP, _Layout, _objective
 
 # --------------------------------------------------------------------------- gradients
 
 
-@pytest.mark.parametrize("objective", ["likelihood", "mse"])
+@pytest.mark.parametrize("w_mse,w_nll", [(0.0, 1.0), (1.0, 0.0), (0.7, 0.3)])
 @pytest.mark.parametrize("d,K", [(1, 3), (2, 2), (3, 2)])
-def test_analytic_gradient_matches_finite_differences(objective, d, K):
+def test_analytic_gradient_matches_finite_differences(w_mse, w_nll, d, K):
     rng = np.random.default_rng(d * 10 + K)
-    lay = _Layout(K, d, objective == "likelihood")
+    lay = _Layout(K, d, w_nll > 0)
     X = rng.normal(size=(40, d))
     V = -X + 0.3 * rng.normal(size=(40, d))
     theta = 0.5 * rng.normal(size=lay.size)
-    J, g = _objective(theta, lay, X, V, objective, 1e-4, 1e-3)
-    gn = approx_fprime(theta, lambda t: _objective(t, lay, X, V, objective, 1e-4, 1e-3)[0], 1e-7)
+
+    def f(t):
+        return _objective(t, lay, X.T.copy(), V.T.copy(), w_mse, w_nll, 1e-4, 1e-3)
+
+    J, g = f(theta)
+    gn = approx_fprime(theta, lambda t: f(t)[0], 1e-7)
     np.testing.assert_allclose(g, gn, rtol=1e-4, atol=2e-6 * max(1.0, np.abs(g).max()))
 
 
 # --------------------------------------------------------------------------- stability, property-based
 
 
-def _check_constraints(m: SEDS) -> None:
+def _check_constraints(m: SEDS, X=None, V=None) -> None:
+    """The SEDS constraints; with the training data, also the documented bounds of every covariance."""
     d = m.n_features_in_
     for k in range(m.n_components):
         A = m.A_[k]
         assert np.max(np.linalg.eigvalsh(A + A.T)) < 0
         np.testing.assert_allclose(m.means_[k, d:], A @ m.means_[k, :d], rtol=1e-12, atol=1e-12)
-        # Sigma_k positive definite <=> Sigma_x,k and its Schur complement (the conditional
-        # covariance Q_k) are, given Sigma_k = [[Sx, Sx A^T], [A Sx, A Sx A^T + Q]]. (Checked
-        # this way, not by eigvalsh(Sigma_k): a near-empty component's Sx may grow to ~1e30 on
-        # random data, and eigvalsh of the joint matrix then rounds its smallest eigenvalue to 0.)
+        # Sigma_k = [[Sx, Sx A^T], [A Sx, A Sx A^T + Q]] with Sx, Q (the conditional covariance) positive definite
         c, Sx, Q = m.covariances_[k], m.covariances_[k, :d, :d], m.conditional_covariances_[k]
         assert np.min(np.linalg.eigvalsh(Sx)) > 0 and np.min(np.linalg.eigvalsh(Q)) > 0
+        assert np.min(np.linalg.eigvalsh(c)) > 0
         assembled = np.block([[Sx, Sx @ A.T], [A @ Sx, A @ Sx @ A.T + Q]])
         np.testing.assert_allclose(c, assembled, rtol=1e-9, atol=1e-12 * np.abs(assembled).max())
         # A is the GMR regression matrix of the joint covariance
         np.testing.assert_allclose(c[d:, :d] @ np.linalg.inv(c[:d, :d]), A, rtol=1e-6, atol=1e-8)
+        if X is not None:
+            # bounded and well-conditioned, in the units the fit rescales to (data RMS 1)
+            sx, sv = np.sqrt(np.mean(np.square(X))), np.sqrt(np.mean(np.square(V)))
+            cap, reg = VAR_CAP * d, m.reg
+            for S, s in ((Sx, sx), (Q, sv)):
+                lam = np.linalg.eigvalsh(S) / s**2
+                assert lam.min() >= reg * (1 - 1e-9) and lam.max() <= (reg + cap) * (1 + 1e-9), lam
+            a = np.linalg.norm(A, 2) * sx / sv
+            assert a <= (m.eps + 2 * RATE_CAP) * (1 + 1e-9)
+            u = 1.0 / np.concatenate([np.full(d, sx), np.full(d, sv)])
+            lam = np.linalg.eigvalsh(u[:, None] * c * u[None, :])
+            assert lam.min() >= reg / (1 + a) ** 2 * (1 - 1e-9) and lam.max() <= (reg + cap) * (1 + a) ** 2
     np.testing.assert_allclose(m.priors_.sum(), 1.0)
     assert np.all(m.priors_ > 0)
 
@@ -72,7 +87,7 @@ _fit_settings = settings(max_examples=10, deadline=None, suppress_health_check=[
 
 
 @_fit_settings
-@example(seed=10000, d=1, K=2, objective="mse")  # a near-empty component's Sigma_x reaches ~1e30
+@example(seed=10000, d=1, K=2, objective="mse")  # a near-empty component's Sigma_x reached ~1e30 (unbounded)
 @given(
     seed=st.integers(0, 10_000),
     d=st.integers(1, 3),
@@ -82,7 +97,7 @@ _fit_settings = settings(max_examples=10, deadline=None, suppress_health_check=[
 def test_fitted_model_is_stable(seed, d, K, objective):
     X, V = _random_demos(seed, d)
     m = SEDS(n_components=K, objective=objective, max_iter=60, random_state=seed).fit(X, V)
-    _check_constraints(m)
+    _check_constraints(m, X, V)
     rng = np.random.default_rng(seed + 1)
     scale = np.abs(X).max()
     # Lyapunov: V(x) = |x|^2, dV/dt = 2 x . f(x) < 0 away from the origin, everywhere sampled
@@ -124,7 +139,7 @@ def test_fit_is_deterministic_for_a_seed(seed, objective):
 def test_fits_1d_reaching(objective, K, min_r2):
     X, V = reaching_1d(x0_range=(0.45, 0.5), T_range=(1.0, 1.1))
     m = SEDS(K, objective=objective, random_state=0).fit(X, V)
-    _check_constraints(m)
+    _check_constraints(m, X, V)
     assert m.score(X, V) > min_r2
     traj = rollout(m, X[0], 0.01, tol=1e-3, max_steps=20_000)
     assert np.linalg.norm(traj[-1]) < 1e-3
@@ -159,7 +174,7 @@ def test_n_init_keeps_the_best_start():
     X, V = spiral(2, seed=3)
     one = SEDS(3, objective="mse", max_iter=80, random_state=0).fit(X, V)
     three = SEDS(3, objective="mse", max_iter=80, n_init=3, random_state=0).fit(X, V)
-    _check_constraints(three)
+    _check_constraints(three, X, V)
     assert three.mse_ <= one.mse_ * (1 + 1e-9)  # the first start is the n_init=1 fit
     with pytest.raises(ValueError, match="n_init"):
         SEDS(n_init=0).fit(X, V)

@@ -11,26 +11,38 @@ construction*. For every component ``k`` the fitted parameters satisfy
 hence ``f(x) = sum_k h_k(x) A_k x`` and ``V(x) = |x|^2`` has
 ``dV/dt = 2 sum_k h_k(x) x^T A_k x < 0`` for every ``x != 0``.
 
-Parameterisation (unconstrained vector for L-BFGS), per component:
+Parameterisation (a flat vector for L-BFGS-B), per component, in the rescaled
+coordinates below:
 
-* prior logit ``w_k`` (priors = softmax(w));
-* ``mu_x,k`` (d);
-* ``Sigma_x,k = L L^T``, ``L`` lower triangular with diagonal ``exp(l) + sqrt(reg)``;
+* prior logit ``w_k`` (priors = softmax(w)), in ``[-LOGIT_CAP, LOGIT_CAP]``;
+* ``mu_x,k`` (d), in the data's bounding box widened by its extent on each side;
+* ``Sigma_x,k = reg I + c M / (1 + tr M)``, ``M = L L^T`` with ``L`` lower
+  triangular, ``c = VAR_CAP d``: every eigenvalue lies in ``[reg, reg + c)``, so
+  ``Sigma_x,k`` is bounded and its condition number is below ``1 + c / reg``
+  whatever the objective (with an unconstrained Cholesky factor the MSE
+  objective, which leaves a near-empty component's covariance free, let one
+  grow to ~1e30);
 * ``A_k = -(B B^T + eps I) + (S - S^T)``, ``B`` lower triangular, ``S`` strictly
-  lower triangular (any matrix with symmetric part ``<= -eps I`` is reachable);
-* ``Sigma_xdot,x,k = A_k Sigma_x,k`` and ``Sigma_xdot,k = A_k Sigma_x,k A_k^T + R R^T``
-  where ``R R^T`` (``R`` lower triangular, diagonal ``exp(r) + sqrt(reg)``) is the
-  conditional covariance of ``xdot`` given ``x``;
+  lower triangular (any matrix with symmetric part ``<= -eps I`` is reachable
+  within the bounds), with box bounds on the entries of ``B`` and ``S`` that
+  keep ``|A_k| <= eps + 2 RATE_CAP``;
+* ``Sigma_xdot,x,k = A_k Sigma_x,k`` and ``Sigma_xdot,k = A_k Sigma_x,k A_k^T + Q_k``
+  where ``Q_k = reg I + c M_r / (1 + tr M_r)`` (bounded like ``Sigma_x,k``) is
+  the conditional covariance of ``xdot`` given ``x``;
 * ``mu_xdot,k = A_k mu_x,k``.
+
+So every joint covariance ``Sigma_k = T diag(Sigma_x,k, Q_k) T^T``,
+``T = [[I, 0], [A_k, I]]``, has its eigenvalues in
+``[reg / (1 + |A_k|)^2, (reg + c) (1 + |A_k|)^2]``.
 
 Objectives (both with analytic gradients):
 
 * ``"likelihood"``: minus the mean log-likelihood of the joint samples;
 * ``"mse"``: the mean squared error of the GMR velocity ``f(x_n) - xdot_n``
-  (averaged over samples and dimensions). ``R`` does not enter it; after the
-  fit each ``R R^T`` is set in closed form to the gating-weighted covariance of
-  the residuals ``xdot - A_k x`` (plus ``reg``), so that ``conditional_logpdf``
-  is meaningful.
+  (averaged over samples and dimensions). ``Q_k`` does not enter it; after the
+  fit each ``Q_k`` is set in closed form to the gating-weighted covariance of
+  the residuals ``xdot - A_k x`` (plus ``reg``, eigenvalues clipped into the
+  range above), so that ``conditional_logpdf`` is meaningful.
 
 The fit runs in internally rescaled coordinates ``x / s_x``, ``xdot / s_v``
 with *scalar* ``s_x``, ``s_v`` (the RMS of the data). A scalar rescaling maps
@@ -72,6 +84,18 @@ OBJECTIVES = ("likelihood", "mse")
 # Parameter vector <-> constrained matrices
 # --------------------------------------------------------------------------- #
 
+#: Bounds of the fit, in the rescaled coordinates (data RMS 1 in x and in xdot):
+#: every Sigma_x,k and every conditional covariance Q_k has its eigenvalues in
+#: [reg, reg + VAR_CAP * d) (its trace below d * reg + VAR_CAP * d);
+VAR_CAP = 4.0
+#: the symmetric part of every A_k has eigenvalues in [-(eps + RATE_CAP), -eps]
+#: and its antisymmetric part a spectral norm of at most RATE_CAP, so |A_k| <= eps + 2 RATE_CAP;
+RATE_CAP = 100.0
+#: every mu_x,k lies in the data's bounding box widened by MEAN_MARGIN times its extent;
+MEAN_MARGIN = 1.0
+#: and the prior logits lie in [-LOGIT_CAP, LOGIT_CAP] (every prior >= exp(-2 LOGIT_CAP) / K).
+LOGIT_CAP = 30.0
+
 
 @dataclass(frozen=True)
 class _Layout:
@@ -107,11 +131,23 @@ class _Layout:
             i += n
         return out
 
+    def bounds(self, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> list[tuple[float | None, float | None]]:
+        """L-BFGS-B box bounds: logits, means within [lo, hi] (d,), entries of B and S (see RATE_CAP)."""
+        K, d = self.K, self.d
+        b = float(np.sqrt(RATE_CAP / self.nt))  # |B B^T| <= |B|_F^2 <= nt b^2
+        s = RATE_CAP / np.sqrt(2.0 * self.ns) if self.ns else 0.0  # |S - S^T|_2 <= sqrt(2) |S|_F
+        out: list[tuple[float | None, float | None]] = [(-LOGIT_CAP, LOGIT_CAP)] * K
+        out += [(float(lo[j]), float(hi[j])) for _ in range(K) for j in range(d)]
+        out += [(None, None)] * (K * self.nt)
+        out += [(-b, b)] * (K * self.nt) + [(-s, s)] * (K * self.ns)
+        if self.with_r:
+            out += [(None, None)] * (K * self.nt)
+        return out
+
 
 @functools.lru_cache(maxsize=None)
-def _tril(d: int) -> tuple[tuple[NDArray[np.intp], NDArray[np.intp]], NDArray[np.bool_]]:
-    ti = np.tril_indices(d)
-    return ti, ti[0] == ti[1]
+def _tril(d: int) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    return np.tril_indices(d)
 
 
 @functools.lru_cache(maxsize=None)
@@ -125,138 +161,153 @@ def _lse(a: NDArray[np.float64], axis: int = 1) -> NDArray[np.float64]:
     return m + np.log(np.sum(np.exp(a - m), axis=axis, keepdims=True))
 
 
-def _chol_from_raw(raw: NDArray[np.float64], K: int, d: int, floor: float) -> NDArray[np.float64]:
-    """(K, nt) raw entries -> (K, d, d) lower-triangular factors with diagonal exp(.) + floor."""
-    ti, dg = _tril(d)
-    vals = raw.reshape(K, -1).copy()
-    vals[:, dg] = np.exp(vals[:, dg]) + floor
+def _T(M: NDArray[np.float64]) -> NDArray[np.float64]:
+    return np.swapaxes(M, -1, -2)
+
+
+def _tril_from(raw: NDArray[np.float64], K: int, d: int) -> NDArray[np.float64]:
+    ti = _tril(d)
     L = np.zeros((K, d, d))
-    L[:, ti[0], ti[1]] = vals
+    L[:, ti[0], ti[1]] = raw.reshape(K, -1)
     return L
 
 
-def _raw_from_chol(L: NDArray[np.float64], floor: float) -> NDArray[np.float64]:
-    K, d, _ = L.shape
-    ti, dg = _tril(d)
-    vals = L[:, ti[0], ti[1]].copy()
-    vals[:, dg] = np.log(np.maximum(vals[:, dg] - floor, 1e-3 * max(floor, 1e-12)))
-    return vals.ravel()
+def _bounded_cov(L: NDArray[np.float64], reg: float, cap: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``Sigma = reg I + cap M / (1 + tr M)``, ``M = L L^T``: eigenvalues in [reg, reg + cap). Returns (Sigma, M)."""
+    d = L.shape[-1]
+    M = L @ _T(L)
+    t = np.trace(M, axis1=-2, axis2=-1)
+    return reg * np.eye(d) + (cap / (1.0 + t))[:, None, None] * M, M
+
+
+def _bounded_cov_grad(G: NDArray[np.float64], L, M, cap: float) -> NDArray[np.float64]:
+    """Gradient wrt the lower-triangular entries of L, given G = dJ/dSigma (symmetric) -> (K * nt,)."""
+    d = L.shape[-1]
+    s = 1.0 / (1.0 + np.trace(M, axis1=-2, axis2=-1))
+    gm = np.sum(G * M, axis=(-2, -1))
+    GM = (cap * s)[:, None, None] * G - (cap * s * s * gm)[:, None, None] * np.eye(d)
+    GL = 2.0 * GM @ L
+    ti = _tril(d)
+    return GL[:, ti[0], ti[1]].ravel()
+
+
+def _raw_from_cov(Sigma: NDArray[np.float64], reg: float, cap: float) -> NDArray[np.float64]:
+    """Inverse of :func:`_bounded_cov` (after clipping Sigma into its range): raw entries (K * nt,)."""
+    K, d, _ = Sigma.shape
+    N = (0.5 * (Sigma + _T(Sigma)) - reg * np.eye(d)) / cap
+    lam, U = np.linalg.eigh(N)
+    lam = np.maximum(lam, 1e-6 / cap)
+    tr = lam.sum(-1, keepdims=True)
+    lam = np.where(tr > 0.99, lam * (0.99 / tr), lam)
+    N = (U * lam[:, None, :]) @ _T(U)
+    M = N / (1.0 - lam.sum(-1))[:, None, None]
+    L = np.linalg.cholesky(0.5 * (M + _T(M)))
+    ti = _tril(d)
+    return L[:, ti[0], ti[1]].ravel()
 
 
 def _unpack(theta: NDArray[np.float64], lay: _Layout, reg: float, eps: float) -> dict[str, NDArray[np.float64]]:
+    """The constrained blocks (rescaled units) of a parameter vector."""
     K, d = lay.K, lay.d
     p = lay.split(theta)
-    floor = float(np.sqrt(reg))
-    ti, _ = _tril(d)
-    si = _stril(d)
-    B = np.zeros((K, d, d))
-    B[:, ti[0], ti[1]] = p["b"].reshape(K, -1)
+    B = _tril_from(p["b"], K, d)
     S = np.zeros((K, d, d))
     if lay.ns:
+        si = _stril(d)
         S[:, si[0], si[1]] = p["s"].reshape(K, -1)
-    A = -(B @ np.swapaxes(B, -1, -2) + eps * np.eye(d)) + (S - np.swapaxes(S, -1, -2))
-    out = {
-        "w": p["w"],
-        "mu": p["mu"].reshape(K, d),
-        "Lx": _chol_from_raw(p["lx"], K, d, floor),
-        "B": B,
-        "A": A,
-    }
+    A = -(B @ _T(B) + eps * np.eye(d)) + (S - _T(S))
+    Lx = _tril_from(p["lx"], K, d)
+    Sx, Mx = _bounded_cov(Lx, reg, VAR_CAP * d)
+    out = {"w": p["w"], "mu": p["mu"].reshape(K, d), "Lx": Lx, "Mx": Mx, "Sx": Sx, "B": B, "A": A}
     if lay.with_r:
-        out["R"] = _chol_from_raw(p["r"], K, d, floor)
+        Lr = _tril_from(p["r"], K, d)
+        out["Lr"] = Lr
+        out["Q"], out["Mr"] = _bounded_cov(Lr, reg, VAR_CAP * d)
     return out
 
 
-def _pack(w, mu, Lx, B, S, R, reg: float) -> NDArray[np.float64]:
+def _pack(w, mu, Sx, B, S, Q, reg: float) -> NDArray[np.float64]:
+    """Parameter vector of priors' logits ``w``, means, covariances ``Sx``, ``Q`` (or None), and A's factors B, S."""
     d = mu.shape[1]
-    ti, _ = _tril(d)
-    si = _stril(d)
-    floor = float(np.sqrt(reg))
-    parts = [w, mu.ravel(), _raw_from_chol(Lx, floor), B[:, ti[0], ti[1]].ravel(), S[:, si[0], si[1]].ravel()]
-    if R is not None:
-        parts.append(_raw_from_chol(R, floor))
+    ti, si = _tril(d), _stril(d)
+    cap = VAR_CAP * d
+    parts = [w, mu.ravel(), _raw_from_cov(Sx, reg, cap), B[:, ti[0], ti[1]].ravel(), S[:, si[0], si[1]].ravel()]
+    if Q is not None:
+        parts.append(_raw_from_cov(Q, reg, cap))
     return np.concatenate(parts)
 
 
-def _outer_sum(a: NDArray[np.float64], b: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``sum_n a_nki b_nkj`` -> (K, d, d), as a batched matmul."""
-    return np.matmul(a.transpose(1, 2, 0), b.transpose(1, 0, 2))
+def _gauss_t(R: NDArray[np.float64], Sigma: NDArray[np.float64]):
+    """log N(r; 0, Sigma) for residuals R (K, d, N) -> (log-density (K, N), U = Sigma^-1 r (K, d, N), Sigma^-1)."""
+    d = R.shape[1]
+    C = np.linalg.cholesky(Sigma)
+    Ci = np.linalg.inv(C)
+    Z = Ci @ R
+    U = _T(Ci) @ Z
+    logdet = np.log(np.diagonal(C, axis1=-2, axis2=-1)).sum(-1)
+    ll = (-0.5 * d * LOG_2PI) - logdet[:, None] - 0.5 * np.einsum("kdn,kdn->kn", Z, Z)
+    return ll, U, _T(Ci) @ Ci
 
 
-def _gauss(resid: NDArray[np.float64], L: NDArray[np.float64]):
-    """log N(resid; 0, L L^T) (n, K), z = L^-1 resid, u = (L L^T)^-1 resid."""
-    d = resid.shape[-1]
-    linv = np.linalg.inv(L)
-    z = batched_matvec(linv, resid)
-    u = batched_matvec(np.swapaxes(linv, -1, -2), z)
-    logdet = np.log(np.diagonal(L, axis1=-2, axis2=-1)).sum(-1)
-    ll = -0.5 * d * LOG_2PI - logdet[None, :] - 0.5 * np.sum(z * z, axis=-1)
-    return ll, z, u
-
-
-def _chol_grad(W: NDArray[np.float64], u, z, L: NDArray[np.float64], floor: float) -> NDArray[np.float64]:
-    """Gradient wrt the raw Cholesky entries of sum_nk W_nk log N(.; L) given u, z.
-
-    d/dL [-log det L - |L^-1 e|^2 / 2] = tril(u z^T) - diag(1 / L_ii); the
-    diagonal is then chained through L_ii = exp(raw) + floor.
-    """
-    K, d, _ = L.shape
-    ti, dg = _tril(d)
-    G = _outer_sum(W[:, :, None] * u, z)
-    diagL = np.diagonal(L, axis1=-2, axis2=-1)
-    G[:, np.arange(d), np.arange(d)] -= W.sum(0)[:, None] / diagL
-    g = G[:, ti[0], ti[1]]
-    g[:, dg] *= diagL - floor
-    return g.ravel()
+def _cov_grad(W: NDArray[np.float64], U: NDArray[np.float64], Sinv: NDArray[np.float64]) -> NDArray[np.float64]:
+    """dJ/dSigma of sum_kn W_kn log N(r_kn; 0, Sigma_k), with U = Sigma^-1 r: -(W-sum Sigma^-1 - sum W u u^T) / 2."""
+    WU = W[:, None, :] * U
+    return -0.5 * (W.sum(1)[:, None, None] * Sinv - WU @ _T(U))
 
 
 def _objective(
     theta: NDArray[np.float64],
     lay: _Layout,
-    X: NDArray[np.float64],
-    V: NDArray[np.float64],
-    objective: str,
+    XT: NDArray[np.float64],
+    VT: NDArray[np.float64],
+    w_mse: float,
+    w_nll: float,
     reg: float,
     eps: float,
 ) -> tuple[float, NDArray[np.float64]]:
-    """Objective value and its analytic gradient wrt ``theta`` (scaled coordinates)."""
+    """``w_mse * MSE + w_nll * NLL`` and its analytic gradient wrt ``theta`` (rescaled coordinates).
+
+    ``XT``, ``VT``: states and velocities as (d, N) arrays. MSE: mean over
+    samples and dimensions of ``|f(x_n) - xdot_n|^2``; NLL: minus the mean
+    joint log-likelihood (needs ``lay.with_r``).
+    """
     K, d = lay.K, lay.d
-    N = X.shape[0]
-    floor = float(np.sqrt(reg))
+    N = XT.shape[1]
     p = _unpack(theta, lay, reg, eps)
-    w, mu, Lx, A, B = p["w"], p["mu"], p["Lx"], p["A"], p["B"]
+    w, mu, A, B = p["w"], p["mu"], p["A"], p["B"]
     logpi = w - _lse(w, axis=0)
     pi = np.exp(logpi)
-    lx, zx, ux = _gauss(X[:, None, :] - mu[None], Lx)
-    a = logpi[None, :] + lx  # (N, K) gating log-weights
-    g = linear_terms(A, X)  # (N, K, d) component velocities A_k x
+    lx, Ux, Sxi = _gauss_t(XT[None] - mu[:, :, None], p["Sx"])
+    a = logpi[:, None] + lx  # (K, N) gating log-weights
+    G = A @ XT  # (K, d, N) component velocities A_k x
+    J = 0.0
+    W = np.zeros((K, N))  # dJ / da_kn
+    GA = np.zeros((K, d, d))
     grads: dict[str, NDArray[np.float64]] = {}
-    if objective == "likelihood":
-        R = p["R"]
-        lv, zv, uv = _gauss(V[:, None, :] - g, R)
+    if w_nll:
+        lv, Uv, Qi = _gauss_t(VT[None] - G, p["Q"])
         lj = a + lv
-        lse = _lse(lj)
-        J = -float(lse.mean())
-        W = -np.exp(lj - lse) / N  # dJ/d(log-joint_nk)
-        GA = np.matmul((W[:, :, None] * uv).transpose(1, 2, 0), X)
-        grads["r"] = _chol_grad(W, uv, zv, R, floor)
-    else:
-        h = np.exp(a - _lse(a))
-        f = np.sum(h[:, :, None] * g, axis=1)
-        e = f - V
-        J = float(np.mean(e * e))
-        df = (2.0 / (N * d)) * e
-        GA = np.matmul((h[:, :, None] * df[:, None, :]).transpose(1, 2, 0), X)
-        c = np.sum(df[:, None, :] * g, axis=-1)
-        W = h * (c - np.sum(h * c, axis=1, keepdims=True))  # dJ/da_nk
-    grads["w"] = W.sum(0) - pi * W.sum()
-    grads["mu"] = np.sum(W[:, :, None] * ux, axis=0).ravel()
-    grads["lx"] = _chol_grad(W, ux, zx, Lx, floor)
-    ti, _ = _tril(d)
-    si = _stril(d)
-    GAs = GA + np.swapaxes(GA, -1, -2)
-    grads["b"] = (-(GAs @ B))[:, ti[0], ti[1]].ravel()
-    grads["s"] = (GA - np.swapaxes(GA, -1, -2))[:, si[0], si[1]].ravel()
+        lse = _lse(lj, axis=0)
+        J += -w_nll * float(lse.mean())
+        Wl = (-w_nll / N) * np.exp(lj - lse)
+        W += Wl
+        GA += (Wl[:, None, :] * Uv) @ XT.T
+        grads["r"] = _bounded_cov_grad(_cov_grad(Wl, Uv, Qi), p["Lr"], p["Mr"], VAR_CAP * d)
+    if w_mse:
+        h = np.exp(a - _lse(a, axis=0))
+        F = np.einsum("kn,kdn->dn", h, G)
+        E = F - VT
+        J += w_mse * float(np.einsum("dn,dn->", E, E)) / (N * d)
+        dF = (2.0 * w_mse / (N * d)) * E
+        GA += (h[:, None, :] * dF[None]) @ XT.T
+        c = np.einsum("dn,kdn->kn", dF, G)
+        W += h * (c - np.sum(h * c, axis=0, keepdims=True))
+    grads["w"] = W.sum(1) - pi * W.sum()
+    grads["mu"] = np.einsum("kn,kdn->kd", W, Ux).ravel()
+    grads["lx"] = _bounded_cov_grad(_cov_grad(W, Ux, Sxi), p["Lx"], p["Mx"], VAR_CAP * d)
+    ti, si = _tril(d), _stril(d)
+    grads["b"] = (-(GA + _T(GA)) @ B)[:, ti[0], ti[1]].ravel()
+    grads["s"] = (GA - _T(GA))[:, si[0], si[1]].ravel()
     return J, np.concatenate([grads[name] for name, _ in lay.sizes()])
 
 
@@ -266,19 +317,23 @@ def _objective(
 
 
 def _project_A(A: NDArray[np.float64], eps: float, margin: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Split A into (B, S) with A_proj = -(B B^T + eps I) + (S - S^T).
+    """Split A into (B, S) with A_proj = -(B B^T + eps I) + (S - S^T), within the bounds of the fit.
 
-    The symmetric part's eigenvalues are clipped to at most ``-margin`` (margin > eps),
-    the antisymmetric part is kept.
+    The symmetric part's eigenvalues are clipped into [-(eps + 0.9 RATE_CAP / nt), -margin]
+    (margin > eps) and the antisymmetric part's norm below RATE_CAP / 2, so that
+    B and S are inside the fit's box bounds.
     """
     d = A.shape[0]
     sym = 0.5 * (A + A.T)
     anti = 0.5 * (A - A.T)
     lam, U = np.linalg.eigh(sym)
-    lam = np.minimum(lam, -margin)
+    lam = np.clip(lam, -(eps + 0.9 * RATE_CAP / (d * (d + 1) / 2)), -margin)
     P = -(U * lam) @ U.T - eps * np.eye(d)  # = B B^T, positive definite
     B = np.linalg.cholesky(0.5 * (P + P.T))
     S = np.tril(anti, -1)
+    nS = np.linalg.norm(S)
+    if d > 1 and nS > 0.45 * RATE_CAP / np.sqrt(d * (d - 1) / 2):
+        S = S * (0.45 * RATE_CAP / np.sqrt(d * (d - 1) / 2) / nS)
     return B, S
 
 
@@ -287,8 +342,25 @@ def _residual_cov(X, V, A, h, reg):
     d = X.shape[1]
     res = V[:, None, :] - linear_terms(A, X)
     wsum = h.sum(0) + 1e-12
-    Q = _outer_sum(h[:, :, None] * res, res) / wsum[:, None, None]
+    Q = np.matmul((h[:, :, None] * res).transpose(1, 2, 0), res.transpose(1, 0, 2)) / wsum[:, None, None]
     return Q + reg * np.eye(d)
+
+
+
+def _bounded_residual_cov(X, V, A, h, reg):
+    """:func:`_residual_cov` brought into the range of the fit's conditional covariances (eigenvalues clipped)."""
+    Q = _residual_cov(X, V, A, h, reg)
+    d = X.shape[1]
+    lam, U = np.linalg.eigh(Q)
+    lam = np.clip(lam, reg, reg + VAR_CAP)  # eigenvalues in [reg, reg + cap) with trace < d reg + cap d
+    return (U * lam[:, None, :]) @ _T(U)
+
+
+def _mean_box(Xs: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """The box the component means stay in: the data's bounding box widened by MEAN_MARGIN times its extent."""
+    lo, hi = Xs.min(0), Xs.max(0)
+    ext = np.maximum(hi - lo, 1e-3)
+    return lo - MEAN_MARGIN * ext, hi + MEAN_MARGIN * ext
 
 
 # --------------------------------------------------------------------------- #
@@ -449,19 +521,17 @@ class SEDS(RegressorMixin, BaseEstimator):
             if best is None or J < best[0]:
                 best = (J, th, lay, ok)
         _, theta, lay, success = best
-        with_r = lay.with_r
         p = _unpack(theta, lay, reg, eps)
         logpi = p["w"] - logsumexp(p["w"])
         priors = np.exp(logpi)
-        Lx, A = p["Lx"], p["A"]
-        Sx = Lx @ np.swapaxes(Lx, -1, -2)
-        if with_r:
-            Q = p["R"] @ np.swapaxes(p["R"], -1, -2)
+        A, Sx = p["A"], p["Sx"]
+        if lay.with_r:
+            Q = p["Q"]
         else:
-            lx, _, _ = _gauss(Xs[:, None, :] - p["mu"][None], Lx)
-            a = logpi[None] + lx
-            h = np.exp(a - logsumexp(a, axis=1, keepdims=True))
-            Q = _residual_cov(Xs, Vs, A, h, reg)
+            lx, _, _ = _gauss_t(Xs.T[None] - p["mu"][:, :, None], Sx)
+            a = logpi[:, None] + lx
+            h = np.exp(a - logsumexp(a, axis=0, keepdims=True)).T
+            Q = _bounded_residual_cov(Xs, Vs, A, h, reg)
 
         # back to original units (scalar rescaling keeps every constraint)
         A_o = (sv / sx) * A
@@ -479,7 +549,7 @@ class SEDS(RegressorMixin, BaseEstimator):
         return self
 
     def _fit_one(self, Xs, Vs, K: int, seed: int, reg: float, eps: float):
-        """One start: EM on the joint data, projection onto the constraints, L-BFGS.
+        """One start: EM on the joint data, projection onto the constraints, L-BFGS-B.
 
         Returns ``(objective value, theta, layout, L-BFGS iterations, converged)``.
         """
@@ -499,38 +569,34 @@ class SEDS(RegressorMixin, BaseEstimator):
             Ss.append(Sk)
             As.append(-(Bk @ Bk.T + eps * np.eye(d)) + (Sk - Sk.T))
         B0, S0, A0 = np.array(Bs), np.array(Ss), np.array(As)
-        mu0 = gm.means_[:, :d].copy()
-        Lx0 = cholesky_pd(gm.covariances_[:, :d, :d] + reg * np.eye(d))
+        lo, hi = _mean_box(Xs)
+        mu0 = np.clip(gm.means_[:, :d], lo, hi)
+        Sx0 = gm.covariances_[:, :d, :d]
         Q0 = _residual_cov(Xs, Vs, A0, resp, reg)
-        w0 = np.log(np.maximum(gm.weights_, 1e-12))
-        with_r = self.objective == "likelihood"
+        w0 = np.clip(np.log(np.maximum(gm.weights_, 1e-300)), -LOGIT_CAP, LOGIT_CAP)
+        XT, VT = np.ascontiguousarray(Xs.T), np.ascontiguousarray(Vs.T)
         opts = {"maxiter": int(self.max_iter), "ftol": float(self.tol), "gtol": float(self.tol)}
         n_iter = 0
-        two_stage = self.objective == "mse" and self.init == "likelihood"
-        if two_stage:
+        w_mse, w_nll = (0.0, 1.0) if self.objective == "likelihood" else (1.0, 0.0)
+        lay = _Layout(K, d, w_nll > 0)
+        if self.objective == "mse" and self.init == "likelihood":
             # two stages: the likelihood solution is the starting point of the MSE fit
             lay_l = _Layout(K, d, True)
-            th_l = _pack(w0, mu0, Lx0, B0, S0, cholesky_pd(Q0), reg)
-            r_l = minimize(_objective, th_l, args=(lay_l, Xs, Vs, "likelihood", reg, eps), jac=True,
-                           method="L-BFGS-B", options=opts)  # fmt: skip
+            th_l = _pack(w0, mu0, Sx0, B0, S0, Q0, reg)
+            r_l = minimize(_objective, th_l, args=(lay_l, XT, VT, 0.0, 1.0, reg, eps), jac=True,
+                           method="L-BFGS-B", bounds=lay_l.bounds(lo, hi), options=opts)  # fmt: skip
             if np.all(np.isfinite(r_l.x)):
                 th_l = r_l.x
             n_iter += int(r_l.nit)
-            theta0 = th_l[: _Layout(K, d, False).size]
+            theta0 = th_l[: lay.size]
         else:
-            theta0 = _pack(w0, mu0, Lx0, B0, S0, cholesky_pd(Q0) if with_r else None, reg)
-        lay = _Layout(K, d, with_r)
-        res = minimize(
-            _objective,
-            theta0,
-            args=(lay, Xs, Vs, self.objective, reg, eps),
-            jac=True,
-            method="L-BFGS-B",
-            options=opts,
-        )
+            theta0 = _pack(w0, mu0, Sx0, B0, S0, Q0 if lay.with_r else None, reg)
+        args = (lay, XT, VT, w_mse, w_nll, reg, eps)
+        res = minimize(_objective, theta0, args=args, jac=True, method="L-BFGS-B", bounds=lay.bounds(lo, hi),
+                       options=opts)  # fmt: skip
         if np.all(np.isfinite(res.x)) and np.isfinite(res.fun):
             return float(res.fun), res.x, lay, n_iter + int(res.nit), bool(res.success)
-        J0 = _objective(theta0, lay, Xs, Vs, self.objective, reg, eps)[0]
+        J0 = _objective(theta0, *args)[0]
         return float(J0) if np.isfinite(J0) else np.inf, theta0, lay, n_iter + int(res.nit), False
 
     def _set_params_from(self, priors, mu_x, Sx, A, Q) -> None:
