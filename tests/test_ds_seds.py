@@ -44,12 +44,21 @@ def test_analytic_gradient_matches_finite_differences(w_mse, w_nll, d, K):
 # --------------------------------------------------------------------------- stability, property-based
 
 
+def _sqrtm(P):
+    lam, U = np.linalg.eigh(P)
+    return (U * np.sqrt(lam)) @ U.T
+
+
 def _check_constraints(m: SEDS, X=None, V=None) -> None:
-    """The SEDS constraints; with the training data, also the documented bounds of every covariance."""
+    """The SEDS constraints under V(x) = x^T P x; with the training data, also the documented bounds."""
     d = m.n_features_in_
+    P = m.lyapunov_
+    np.testing.assert_allclose(np.linalg.det(P), 1.0, rtol=1e-9)
+    T = _sqrtm(P)
+    Ti = np.linalg.inv(T)
     for k in range(m.n_components):
         A = m.A_[k]
-        assert np.max(np.linalg.eigvalsh(A + A.T)) < 0
+        assert np.max(np.linalg.eigvalsh(A.T @ P + P @ A)) < 0
         np.testing.assert_allclose(m.means_[k, d:], A @ m.means_[k, :d], rtol=1e-12, atol=1e-12)
         # Sigma_k = [[Sx, Sx A^T], [A Sx, A Sx A^T + Q]] with Sx, Q (the conditional covariance) positive definite
         c, Sx, Q = m.covariances_[k], m.covariances_[k, :d, :d], m.conditional_covariances_[k]
@@ -60,19 +69,22 @@ def _check_constraints(m: SEDS, X=None, V=None) -> None:
         # A is the GMR regression matrix of the joint covariance
         np.testing.assert_allclose(c[d:, :d] @ np.linalg.inv(c[:d, :d]), A, rtol=1e-6, atol=1e-8)
         if X is not None:
-            # bounded and well-conditioned, in the units the fit rescales to (data RMS 1)
-            sx, sv = np.sqrt(np.mean(np.square(X))), np.sqrt(np.mean(np.square(V)))
+            # bounded and well-conditioned, in the coordinates of the fit: y = T x, rescaled to RMS 1
+            sx, sv = np.sqrt(np.mean(np.square(X @ T))), np.sqrt(np.mean(np.square(V @ T)))
             cap, reg = VAR_CAP * d, m.reg
-            for S, s in ((Sx, sx), (Q, sv)):
+            for S, s in ((T @ Sx @ T, sx), (T @ Q @ T, sv)):
                 lam = np.linalg.eigvalsh(S) / s**2
                 assert lam.min() >= reg * (1 - 1e-9) and lam.max() <= (reg + cap) * (1 + 1e-9), lam
-            a = np.linalg.norm(A, 2) * sx / sv
+            Ay = T @ A @ Ti * (sx / sv)
+            a = np.linalg.norm(Ay, 2)
             assert a <= (m.eps + 2 * RATE_CAP) * (1 + 1e-9)
-            u = 1.0 / np.concatenate([np.full(d, sx), np.full(d, sv)])
-            lam = np.linalg.eigvalsh(u[:, None] * c * u[None, :])
+            assert np.max(np.linalg.eigvalsh(0.5 * (Ay + Ay.T))) <= -m.eps * (1 - 1e-9)
+            M = np.block([[T / sx, np.zeros((d, d))], [np.zeros((d, d)), T / sv]])
+            lam = np.linalg.eigvalsh(M @ c @ M.T)
             assert lam.min() >= reg / (1 + a) ** 2 * (1 - 1e-9) and lam.max() <= (reg + cap) * (1 + a) ** 2
     np.testing.assert_allclose(m.priors_.sum(), 1.0)
     assert np.all(m.priors_ > 0)
+    assert m.constraint_report()["max_eig_sym_A"] < 0
 
 
 def _random_demos(seed: int, d: int, n: int = 80):
@@ -83,50 +95,57 @@ def _random_demos(seed: int, d: int, n: int = 80):
     return X, V
 
 
-_fit_settings = settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+_fit_settings = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 @_fit_settings
-@example(seed=10000, d=1, K=2, objective="mse")  # a near-empty component's Sigma_x reached ~1e30 (unbounded)
+@example(seed=10000, d=1, K=2, objective="mse", lyapunov="identity")  # a near-empty component's Sigma_x reached ~1e30
 @given(
     seed=st.integers(0, 10_000),
     d=st.integers(1, 3),
     K=st.integers(1, 3),
-    objective=st.sampled_from(["likelihood", "mse"]),
+    objective=st.sampled_from(["likelihood", "mse", "mixed"]),
+    lyapunov=st.sampled_from(["identity", "data"]),
 )
-def test_fitted_model_is_stable(seed, d, K, objective):
+def test_fitted_model_is_stable(seed, d, K, objective, lyapunov):
     X, V = _random_demos(seed, d)
-    m = SEDS(n_components=K, objective=objective, max_iter=60, random_state=seed).fit(X, V)
+    m = SEDS(n_components=K, objective=objective, lyapunov=lyapunov, max_iter=60, random_state=seed).fit(X, V)
     _check_constraints(m, X, V)
+    P = m.lyapunov_
+    if lyapunov == "identity" or d == 1:
+        np.testing.assert_array_equal(P, np.eye(d))
     rng = np.random.default_rng(seed + 1)
     scale = np.abs(X).max()
-    # Lyapunov: V(x) = |x|^2, dV/dt = 2 x . f(x) < 0 away from the origin, everywhere sampled
-    P = rng.uniform(-3, 3, size=(500, d)) * scale
-    assert np.all(np.sum(P * m.velocity(P), axis=1) < 0)
-    # rollouts from random starts in a box reach the target: with lam the smallest
-    # contraction rate min_k -max eig((A_k + A_k^T) / 2), |x(t)| <= |x0| exp(-lam t).
+    # Lyapunov: V(x) = x^T P x, dV/dt = 2 x^T P f(x) < 0 away from the origin, everywhere sampled
+    Z = rng.uniform(-3, 3, size=(500, d)) * scale
+    assert np.all(np.sum((Z @ P) * m.velocity(Z), axis=1) < 0)
+    # rollouts from random starts in a box reach the target: with T = P^1/2 and lam the smallest
+    # contraction rate min_k -max eig(sym(T A_k T^-1)), |T x(t)| <= |T x0| exp(-lam t).
     # (An error-controlled integrator: fitted to random data, the gating can be sharp.)
-    lam = min(-np.max(np.linalg.eigvalsh(0.5 * (A + A.T))) for A in m.A_)
+    T = _sqrtm(P)
+    Ti = np.linalg.inv(T)
+    lam = min(-np.max(np.linalg.eigvalsh(0.5 * (T @ A @ Ti + (T @ A @ Ti).T))) for A in m.A_)
     assert lam > 0
     x0 = rng.uniform(-1, 1, size=(6, d)) * scale
-    T = min(np.log(1e3) / lam, 200.0 / np.max(np.abs(m.A_)))
+    t_end = min(np.log(1e3) / lam, 200.0 / np.max(np.abs(m.A_)))
     sol = solve_ivp(
-        lambda t, y, f=m.velocity_function(): f(y.reshape(-1, d)).ravel(), (0, T), x0.ravel(), rtol=1e-7,
+        lambda t, y, f=m.velocity_function(): f(y.reshape(-1, d)).ravel(), (0, t_end), x0.ravel(), rtol=1e-7,
         atol=1e-10 * scale,
     )
     assert sol.success
-    norms = np.linalg.norm(sol.y.T.reshape(len(sol.t), -1, d), axis=2)
-    assert np.all(np.diff(norms, axis=0) <= 1e-6 * norms[:-1] + 1e-9 * scale)  # |x| never increases
-    assert np.all(norms[-1] <= norms[0] * np.exp(-lam * T) * 1.001 + 1e-8 * scale)
+    norms = np.linalg.norm(sol.y.T.reshape(len(sol.t), -1, d) @ T, axis=2)
+    assert np.all(np.diff(norms, axis=0) <= 1e-6 * norms[:-1] + 1e-9 * scale)  # |T x| never increases
+    assert np.all(norms[-1] <= norms[0] * np.exp(-lam * t_end) * 1.001 + 1e-8 * scale)
 
 
 @settings(max_examples=5, deadline=None)
-@given(seed=st.integers(0, 10_000), objective=st.sampled_from(["likelihood", "mse"]))
-def test_fit_is_deterministic_for_a_seed(seed, objective):
+@given(seed=st.integers(0, 10_000), objective=st.sampled_from(["likelihood", "mse", "mixed"]),
+       lyapunov=st.sampled_from(["identity", "data"]))  # fmt: skip
+def test_fit_is_deterministic_for_a_seed(seed, objective, lyapunov):
     X, V = _random_demos(seed, 2, n=60)
-    kw = dict(n_components=2, objective=objective, max_iter=40, random_state=seed)
+    kw = dict(n_components=2, objective=objective, lyapunov=lyapunov, max_iter=40, random_state=seed)
     a, b = SEDS(**kw).fit(X, V), SEDS(**kw).fit(X, V)
-    for attr in ("priors_", "means_", "covariances_", "A_", "conditional_covariances_"):
+    for attr in ("priors_", "means_", "covariances_", "A_", "conditional_covariances_", "lyapunov_"):
         np.testing.assert_array_equal(getattr(a, attr), getattr(b, attr))
     for attr in ("loglik_", "mse_", "bic_", "n_iter_", "converged_"):
         assert getattr(a, attr) == getattr(b, attr)
@@ -186,7 +205,8 @@ def test_n_init_keeps_the_best_start():
 def test_params_and_errors():
     m = SEDS(n_components=4, objective="mse", max_iter=7, tol=1e-5, reg=1e-3, random_state=3)
     assert m.get_params() == dict(
-        n_components=4, objective="mse", max_iter=7, tol=1e-5, reg=1e-3, eps=1e-3, init="gmm", n_init=1, random_state=3
+        n_components=4, objective="mse", max_iter=7, tol=1e-5, reg=1e-3, eps=1e-3, init="gmm", n_init=1, random_state=3,
+        likelihood_weight=0.1, lyapunov="identity", lyapunov_max_cond=100.0,
     )
     assert clone(m).set_params(n_components=2).n_components == 2
     with pytest.raises(NotFittedError):
@@ -194,6 +214,12 @@ def test_params_and_errors():
     X, V = reaching_1d()
     with pytest.raises(ValueError, match="objective"):
         SEDS(objective="bogus").fit(X, V)
+    with pytest.raises(ValueError, match="lyapunov must"):
+        SEDS(lyapunov="bogus").fit(X, V)
+    with pytest.raises(ValueError, match="lyapunov_max_cond"):
+        SEDS(lyapunov_max_cond=0.5).fit(X, V)
+    with pytest.raises(ValueError, match="likelihood_weight"):
+        SEDS(objective="mixed", likelihood_weight=-1.0).fit(X, V)
     with pytest.raises(ValueError, match="columns"):
         SEDS(1).fit(np.hstack([X, X]), V)
     m = SEDS(2, max_iter=20, random_state=0).fit(X, V)

@@ -11,6 +11,13 @@ construction*. For every component ``k`` the fitted parameters satisfy
 hence ``f(x) = sum_k h_k(x) A_k x`` and ``V(x) = |x|^2`` has
 ``dV/dt = 2 sum_k h_k(x) x^T A_k x < 0`` for every ``x != 0``.
 
+With ``lyapunov="data"`` the same holds for ``V(x) = x^T P x``, a P (det 1,
+bounded condition number) chosen from the training data before the fit: SEDS
+is fitted to ``(y, ydot) = (T x, T xdot)``, ``T = P^(1/2)``, and mapped back, so
+``A_k^T P + P A_k = T (A_y,k + A_y,k^T) T`` is negative definite. (On LASA the
+training velocities carry 23 % of samples with ``x . xdot > 0``, which no model
+stable under ``|x|^2`` can follow; under the fitted P, 10 %.)
+
 Parameterisation (a flat vector for L-BFGS-B), per component, in the rescaled
 coordinates below:
 
@@ -77,7 +84,8 @@ from sklearn.utils.validation import check_array, check_is_fitted, validate_data
 from .gmm import LOG_2PI, batched_matvec, cholesky_pd, linear_terms, log_gaussian
 from .gmr import GMRParams
 
-OBJECTIVES = ("likelihood", "mse")
+OBJECTIVES = ("likelihood", "mse", "mixed")
+LYAPUNOV = ("identity", "data")
 
 
 # --------------------------------------------------------------------------- #
@@ -364,6 +372,75 @@ def _mean_box(Xs: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.
 
 
 # --------------------------------------------------------------------------- #
+# Lyapunov matrix from the data
+# --------------------------------------------------------------------------- #
+
+
+def _spd_from(v: NDArray[np.float64], d: int, kappa: float) -> NDArray[np.float64]:
+    """``expm(H)``, H symmetric trace-free from its upper entries ``v``, eigenvalues squashed into [-kappa, kappa] (then re-centred)."""
+    H = np.zeros((d, d))
+    H[np.triu_indices(d)] = v
+    H = H + H.T - np.diag(np.diag(H))
+    H -= (np.trace(H) / d) * np.eye(d)
+    lam, U = np.linalg.eigh(H)
+    lam = kappa * np.tanh(lam / kappa)
+    return (U * np.exp(lam - lam.mean())) @ U.T  # det 1, eigenvalue ratio <= exp(2 kappa)
+
+
+def lyapunov_violation(P: ArrayLike, X: ArrayLike, Xdot: ArrayLike) -> float:
+    """Share of the velocities' energy that no model stable under ``V(x) = x^T P x`` can fit.
+
+    A velocity field with ``dV/dt = 2 (P x)^T f(x) <= 0`` is, at each sample,
+    at least ``max(0, (P x)^T xdot) / |P x|`` away from the demonstrated
+    ``xdot``: the returned value is the sum of these squared distances over
+    the sum of ``|xdot|^2`` (0: every sample decreases V; samples at x = 0
+    count 0). X, Xdot (n, d); P (d, d) symmetric positive definite.
+    """
+    P, X, V = (np.asarray(a, dtype=np.float64) for a in (P, X, Xdot))
+    PX = X @ P
+    num = np.maximum(0.0, np.sum(PX * V, axis=1))
+    den = np.sum(PX * PX, axis=1)
+    lost = np.where(den > 0, num * num / np.where(den > 0, den, 1.0), 0.0)
+    return float(lost.sum() / max(float(np.sum(V * V)), 1e-300))
+
+
+def lyapunov_from_data(X: ArrayLike, Xdot: ArrayLike, max_cond: float = 100.0, n_starts: int = 8) -> NDArray[np.float64]:
+    """The quadratic Lyapunov matrix P (det 1, eigenvalue ratio <= ``max_cond``) the data violate least.
+
+    Minimises :func:`lyapunov_violation` over ``P = expm(H)``, H symmetric
+    and trace-free with eigenvalues squashed into ``[-log(max_cond) / 2,
+    log(max_cond) / 2]``, from ``n_starts`` deterministic starts (the first is
+    P = I), by L-BFGS-B; returns the best P (d, d). For d = 1, P = [[1]].
+    """
+    X = np.asarray(X, dtype=np.float64)
+    V = np.asarray(Xdot, dtype=np.float64)
+    d = X.shape[1]
+    if d == 1 or max_cond <= 1.0:
+        return np.eye(d)
+    kappa = 0.5 * float(np.log(max_cond))
+    nv = d * (d + 1) // 2
+    rng = np.random.default_rng(0)
+    starts = [np.zeros(nv)] + [kappa * rng.normal(size=nv) for _ in range(n_starts - 1)]
+
+    def loss(v: NDArray[np.float64]) -> float:
+        return lyapunov_violation(_spd_from(v, d, kappa), X, V)
+
+    best = (loss(starts[0]), starts[0])
+    for v0 in starts:
+        r = minimize(loss, v0, method="L-BFGS-B")
+        if np.isfinite(r.fun) and r.fun < best[0]:
+            best = (float(r.fun), r.x)
+    return _spd_from(best[1], d, kappa)
+
+
+def _sqrtm_spd(P: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Symmetric square root of an SPD matrix and its inverse."""
+    lam, U = np.linalg.eigh(0.5 * (P + P.T))
+    r = np.sqrt(lam)
+    return (U * r) @ U.T, (U / r) @ U.T
+
+
+# --------------------------------------------------------------------------- #
 # Estimator
 # --------------------------------------------------------------------------- #
 
@@ -375,17 +452,19 @@ class SEDS(RegressorMixin, BaseEstimator):
     ----------
     n_components : int, default 3
         Number of Gaussian components K.
-    objective : {"likelihood", "mse"}, default "likelihood"
-        SEDS objective: joint log-likelihood or MSE of the GMR velocity.
+    objective : {"likelihood", "mse", "mixed"}, default "likelihood"
+        SEDS objective: joint log-likelihood, MSE of the GMR velocity, or
+        ``MSE + likelihood_weight * NLL`` (both in the rescaled units).
     max_iter : int, default 1000
         Maximum L-BFGS iterations.
     tol : float, default 1e-7
         L-BFGS stopping tolerance (``ftol`` and ``gtol``), on the objective in
         rescaled units.
     reg : float, default 1e-4
-        Covariance floor, relative to the squared RMS of the data (the Cholesky
-        diagonals are ``>= sqrt(reg)`` in rescaled units); also the
-        ``reg_covar`` of the GaussianMixture initialisation.
+        Covariance floor, relative to the squared RMS of the data: every
+        eigenvalue of every ``Sigma_x,k`` and ``Q_k`` is ``>= reg`` (and
+        ``< reg + VAR_CAP d``) in rescaled units; also the ``reg_covar`` of the
+        GaussianMixture initialisation.
     eps : float, default 1e-3
         Stability margin: the symmetric part of every ``A_k`` is ``<= -eps I``
         in rescaled units (``-eps s_v / s_x`` in 1/s).
@@ -400,6 +479,19 @@ class SEDS(RegressorMixin, BaseEstimator):
         start is the one ``n_init=1`` uses.
     random_state : int, RandomState or None
         Seed of the GaussianMixture (k-means) initialisation.
+    likelihood_weight : float, default 0.1
+        Weight of the negative mean log-likelihood in ``objective="mixed"``
+        (ignored otherwise).
+    lyapunov : {"identity", "data"}, default "identity"
+        The Lyapunov function ``V(x) = x^T P x`` the constraints certify:
+        ``"identity"`` is the original SEDS (``P = I``); ``"data"`` takes the P
+        (det 1) that the training velocities violate least
+        (:func:`lyapunov_from_data`) and fits SEDS in ``y = P^(1/2) x``, so
+        that ``A_k^T P + P A_k`` is negative definite instead of
+        ``A_k + A_k^T`` (same global asymptotic stability, a larger class of
+        motions). For d = 1 both are the same.
+    lyapunov_max_cond : float, default 100
+        Largest eigenvalue ratio of P with ``lyapunov="data"``.
 
     Attributes (after ``fit``)
     --------------------------
@@ -418,6 +510,7 @@ class SEDS(RegressorMixin, BaseEstimator):
     n_samples_ : int, number of training samples.
     y_1d_ : bool, whether ``fit`` was given a 1-D y (then ``predict`` returns (n,)).
     fit_time_ : float, wall-clock seconds of ``fit`` (never written to model files).
+    lyapunov_ : (d, d) the matrix P of the certified ``V(x) = x^T P x`` (identity unless ``lyapunov="data"``).
 
     A fitted model can be rebuilt from its parameters and fitted attributes
     (what a model file stores) with :meth:`from_fitted_attributes`.
@@ -426,7 +519,7 @@ class SEDS(RegressorMixin, BaseEstimator):
     #: Fitted attributes :meth:`from_fitted_attributes` requires (model files store them).
     REQUIRED_FITTED = ("priors_", "means_", "covariances_", "A_", "conditional_covariances_", "n_features_in_")
     #: Further fitted attributes it accepts.
-    OPTIONAL_FITTED = ("y_1d_", "n_samples_", "n_iter_", "converged_", "loglik_", "mse_", "bic_")
+    OPTIONAL_FITTED = ("y_1d_", "n_samples_", "n_iter_", "converged_", "loglik_", "mse_", "bic_", "lyapunov_")
 
     def __init__(
         self,
@@ -439,6 +532,9 @@ class SEDS(RegressorMixin, BaseEstimator):
         init: str = "gmm",
         n_init: int = 1,
         random_state: int | np.random.RandomState | None = None,
+        likelihood_weight: float = 0.1,
+        lyapunov: str = "identity",
+        lyapunov_max_cond: float = 100.0,
     ) -> None:
         self.n_components = n_components
         self.objective = objective
@@ -449,6 +545,9 @@ class SEDS(RegressorMixin, BaseEstimator):
         self.init = init
         self.n_init = n_init
         self.random_state = random_state
+        self.likelihood_weight = likelihood_weight
+        self.lyapunov = lyapunov
+        self.lyapunov_max_cond = lyapunov_max_cond
 
     # -- scikit-learn plumbing ------------------------------------------------
 
@@ -462,6 +561,10 @@ class SEDS(RegressorMixin, BaseEstimator):
     def _check_params(self) -> None:
         if self.objective not in OBJECTIVES:
             raise ValueError(f"objective must be one of {OBJECTIVES}, got {self.objective!r}")
+        if self.lyapunov not in LYAPUNOV:
+            raise ValueError(f"lyapunov must be one of {LYAPUNOV}, got {self.lyapunov!r}")
+        if not (isinstance(self.lyapunov_max_cond, (float, int, np.floating)) and self.lyapunov_max_cond >= 1):
+            raise ValueError(f"lyapunov_max_cond must be a number >= 1, got {self.lyapunov_max_cond!r}")
         if self.init not in ("gmm", "likelihood"):
             raise ValueError(f"init must be 'gmm' or 'likelihood', got {self.init!r}")
         if not (isinstance(self.n_components, (int, np.integer)) and self.n_components >= 1):
@@ -470,7 +573,7 @@ class SEDS(RegressorMixin, BaseEstimator):
             raise ValueError(f"max_iter must be an int >= 1, got {self.max_iter!r}")
         if not (isinstance(self.n_init, (int, np.integer)) and self.n_init >= 1):
             raise ValueError(f"n_init must be an int >= 1, got {self.n_init!r}")
-        for name in ("tol", "reg", "eps"):
+        for name in ("tol", "reg", "eps", "likelihood_weight"):
             v = getattr(self, name)
             if not (isinstance(v, (float, int, np.floating)) and v > 0):
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
@@ -504,9 +607,16 @@ class SEDS(RegressorMixin, BaseEstimator):
             )
         t0 = time.perf_counter()
 
-        sx = float(np.sqrt(np.mean(X * X))) or 1.0
-        sv = float(np.sqrt(np.mean(V * V))) or 1.0
-        Xs, Vs = X / sx, V / sv
+        # the fit runs in y = T x, T = P^(1/2): SEDS there is stable under |y|^2 = x^T P x
+        if self.lyapunov == "data":
+            P = lyapunov_from_data(X, V, float(self.lyapunov_max_cond))
+        else:
+            P = np.eye(d)
+        T, Ti = _sqrtm_spd(P)
+        Y, W = X @ T, V @ T
+        sx = float(np.sqrt(np.mean(Y * Y))) or 1.0
+        sv = float(np.sqrt(np.mean(W * W))) or 1.0
+        Xs, Vs = Y / sx, W / sv
         reg, eps = float(self.reg), float(self.eps)
 
         # n_init starts (GaussianMixture seeds drawn from random_state); keep the
@@ -533,11 +643,12 @@ class SEDS(RegressorMixin, BaseEstimator):
             h = np.exp(a - logsumexp(a, axis=0, keepdims=True)).T
             Q = _bounded_residual_cov(Xs, Vs, A, h, reg)
 
-        # back to original units (scalar rescaling keeps every constraint)
-        A_o = (sv / sx) * A
-        mu_o = sx * p["mu"]
-        Sx_o = (sx * sx) * Sx
-        Q_o = (sv * sv) * Q
+        # back to original units (scalar rescaling keeps every constraint), then to x = T^-1 y
+        A_o = Ti @ ((sv / sx) * A) @ T
+        mu_o = (sx * p["mu"]) @ Ti
+        Sx_o = Ti @ ((sx * sx) * Sx) @ Ti
+        Q_o = Ti @ ((sv * sv) * Q) @ Ti
+        self.lyapunov_ = P
         self._set_params_from(priors, mu_o, Sx_o, A_o, Q_o)
         self.n_samples_ = int(n)
         self.n_iter_ = int(n_iter)
@@ -577,7 +688,9 @@ class SEDS(RegressorMixin, BaseEstimator):
         XT, VT = np.ascontiguousarray(Xs.T), np.ascontiguousarray(Vs.T)
         opts = {"maxiter": int(self.max_iter), "ftol": float(self.tol), "gtol": float(self.tol)}
         n_iter = 0
-        w_mse, w_nll = (0.0, 1.0) if self.objective == "likelihood" else (1.0, 0.0)
+        w_mse, w_nll = {"likelihood": (0.0, 1.0), "mse": (1.0, 0.0), "mixed": (1.0, float(self.likelihood_weight))}[
+            self.objective
+        ]
         lay = _Layout(K, d, w_nll > 0)
         if self.objective == "mse" and self.init == "likelihood":
             # two stages: the likelihood solution is the starting point of the MSE fit
@@ -659,6 +772,17 @@ class SEDS(RegressorMixin, BaseEstimator):
         model.conditional_covariances_ = arr["conditional_covariances_"]
         model.n_features_in_ = d
         model.y_1d_ = bool(attributes.get("y_1d_", False))
+        if attributes.get("lyapunov_") is None:
+            model.lyapunov_ = np.eye(d)
+        else:
+            try:
+                P = np.asarray(attributes["lyapunov_"], dtype=np.float64)
+            except (TypeError, ValueError) as exc:
+                raise ValueError(f"lyapunov_ is not an array of numbers ({exc})") from None
+            if P.shape != (d, d) or not np.all(np.isfinite(P)) or not np.allclose(P, P.T, rtol=0, atol=1e-12 * np.abs(P).max()):
+                raise ValueError(f"lyapunov_ must be a finite symmetric ({d}, {d}) matrix")
+            cholesky_pd(P[None])  # LinAlgError if not positive definite
+            model.lyapunov_ = P
         kinds = {"n_samples_": int, "n_iter_": int, "converged_": bool, "loglik_": float, "mse_": float, "bic_": float}
         for k, kind in kinds.items():
             if attributes.get(k) is not None:
@@ -784,13 +908,17 @@ class SEDS(RegressorMixin, BaseEstimator):
     def constraint_report(self) -> dict[str, float]:
         """Worst-case constraint values (all must be < 0 / ~0 / > 0 respectively).
 
-        ``max_eig_sym_A``: largest eigenvalue of any A_k + A_k^T (< 0);
+        ``max_eig_sym_A``: largest eigenvalue of any ``T A_k T^-1 + (T A_k T^-1)^T``,
+        ``T = lyapunov_^(1/2)`` (< 0; with ``lyapunov="identity"``, of
+        ``A_k + A_k^T``), i.e. ``A_k^T P + P A_k`` negative definite;
         ``max_mu_residual``: max |mu_xdot - A mu_x| (~0);
         ``min_eig_cov``: smallest eigenvalue of any joint covariance (> 0).
         """
         check_is_fitted(self)
         d = self._d
-        symA = self.A_ + np.swapaxes(self.A_, -1, -2)
+        T, Ti = _sqrtm_spd(getattr(self, "lyapunov_", np.eye(d)))
+        At = T @ self.A_ @ Ti
+        symA = At + np.swapaxes(At, -1, -2)
         resid = self.means_[:, d:] - np.einsum("kij,kj->ki", self.A_, self.means_[:, :d])
         return {
             "max_eig_sym_A": float(np.max(np.linalg.eigvalsh(symA))),
