@@ -24,7 +24,7 @@ coordinates below:
 * prior logit ``w_k`` (priors = softmax(w)), in ``[-LOGIT_CAP, LOGIT_CAP]``;
 * ``mu_x,k`` (d), in the data's bounding box widened by its extent on each side;
 * ``Sigma_x,k = reg I + c M / (1 + tr M)``, ``M = L L^T`` with ``L`` lower
-  triangular, ``c = VAR_CAP d``: every eigenvalue lies in ``[reg, reg + c)``, so
+  triangular (diagonal ``exp(.)``), ``c = VAR_CAP d``: every eigenvalue lies in ``[reg, reg + c)``, so
   ``Sigma_x,k`` is bounded and its condition number is below ``1 + c / reg``
   whatever the objective (with an unconstrained Cholesky factor the MSE
   objective, which leaves a near-empty component's covariance free, let one
@@ -103,6 +103,8 @@ RATE_CAP = 100.0
 MEAN_MARGIN = 1.0
 #: and the prior logits lie in [-LOGIT_CAP, LOGIT_CAP] (every prior >= exp(-2 LOGIT_CAP) / K).
 LOGIT_CAP = 30.0
+#: Box of the log-diagonal entries of the factors L (only keeps exp() finite; the covariances saturate far inside).
+RAW_DIAG_BOUNDS = (-25.0, 10.0)
 
 
 @dataclass(frozen=True)
@@ -146,10 +148,12 @@ class _Layout:
         s = RATE_CAP / np.sqrt(2.0 * self.ns) if self.ns else 0.0  # |S - S^T|_2 <= sqrt(2) |S|_F
         out: list[tuple[float | None, float | None]] = [(-LOGIT_CAP, LOGIT_CAP)] * K
         out += [(float(lo[j]), float(hi[j])) for _ in range(K) for j in range(d)]
-        out += [(None, None)] * (K * self.nt)
+        dg = np.tril_indices(d)[0] == np.tril_indices(d)[1]
+        chol = [RAW_DIAG_BOUNDS if diag else (None, None) for diag in dg] * K
+        out += chol
         out += [(-b, b)] * (K * self.nt) + [(-s, s)] * (K * self.ns)
         if self.with_r:
-            out += [(None, None)] * (K * self.nt)
+            out += chol
         return out
 
 
@@ -180,6 +184,23 @@ def _tril_from(raw: NDArray[np.float64], K: int, d: int) -> NDArray[np.float64]:
     return L
 
 
+@functools.lru_cache(maxsize=None)
+def _diag_pos(d: int) -> NDArray[np.bool_]:
+    ti = _tril(d)
+    return ti[0] == ti[1]
+
+
+def _chol_from(raw: NDArray[np.float64], K: int, d: int) -> NDArray[np.float64]:
+    """(K * nt,) raw entries -> (K, d, d) lower-triangular factors with diagonal exp(raw)."""
+    vals = raw.reshape(K, -1).copy()
+    dg = _diag_pos(d)
+    vals[:, dg] = np.exp(vals[:, dg])
+    ti = _tril(d)
+    L = np.zeros((K, d, d))
+    L[:, ti[0], ti[1]] = vals
+    return L
+
+
 def _bounded_cov(L: NDArray[np.float64], reg: float, cap: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``Sigma = reg I + cap M / (1 + tr M)``, ``M = L L^T``: eigenvalues in [reg, reg + cap). Returns (Sigma, M)."""
     d = L.shape[-1]
@@ -196,7 +217,9 @@ def _bounded_cov_grad(G: NDArray[np.float64], L, M, cap: float) -> NDArray[np.fl
     GM = (cap * s)[:, None, None] * G - (cap * s * s * gm)[:, None, None] * np.eye(d)
     GL = 2.0 * GM @ L
     ti = _tril(d)
-    return GL[:, ti[0], ti[1]].ravel()
+    g = GL[:, ti[0], ti[1]]
+    g[:, _diag_pos(d)] *= np.diagonal(L, axis1=-2, axis2=-1)  # L_ii = exp(raw_ii)
+    return g.ravel()
 
 
 def _raw_from_cov(Sigma: NDArray[np.float64], reg: float, cap: float) -> NDArray[np.float64]:
@@ -211,7 +234,9 @@ def _raw_from_cov(Sigma: NDArray[np.float64], reg: float, cap: float) -> NDArray
     M = N / (1.0 - lam.sum(-1))[:, None, None]
     L = np.linalg.cholesky(0.5 * (M + _T(M)))
     ti = _tril(d)
-    return L[:, ti[0], ti[1]].ravel()
+    vals = L[:, ti[0], ti[1]].copy()
+    vals[:, _diag_pos(d)] = np.clip(np.log(vals[:, _diag_pos(d)]), RAW_DIAG_BOUNDS[0] + 1.0, RAW_DIAG_BOUNDS[1] - 1.0)
+    return vals.ravel()
 
 
 def _unpack(theta: NDArray[np.float64], lay: _Layout, reg: float, eps: float) -> dict[str, NDArray[np.float64]]:
@@ -224,11 +249,11 @@ def _unpack(theta: NDArray[np.float64], lay: _Layout, reg: float, eps: float) ->
         si = _stril(d)
         S[:, si[0], si[1]] = p["s"].reshape(K, -1)
     A = -(B @ _T(B) + eps * np.eye(d)) + (S - _T(S))
-    Lx = _tril_from(p["lx"], K, d)
+    Lx = _chol_from(p["lx"], K, d)
     Sx, Mx = _bounded_cov(Lx, reg, VAR_CAP * d)
     out = {"w": p["w"], "mu": p["mu"].reshape(K, d), "Lx": Lx, "Mx": Mx, "Sx": Sx, "B": B, "A": A}
     if lay.with_r:
-        Lr = _tril_from(p["r"], K, d)
+        Lr = _chol_from(p["r"], K, d)
         out["Lr"] = Lr
         out["Q"], out["Mr"] = _bounded_cov(Lr, reg, VAR_CAP * d)
     return out
@@ -470,8 +495,8 @@ class SEDS(RegressorMixin, BaseEstimator):
         in rescaled units (``-eps s_v / s_x`` in 1/s).
     init : {"gmm", "likelihood"}, default "gmm"
         Starting point: the GaussianMixture (EM) fit projected onto the
-        constraints; or, for ``objective="mse"`` only, the likelihood SEDS
-        solution from that start (a two-stage fit; ignored for "likelihood").
+        constraints; or, for ``objective="mse"`` and ``"mixed"``, the likelihood
+        SEDS solution from that start (a two-stage fit; ignored for "likelihood").
     n_init : int, default 1
         Number of starts (GaussianMixture initialisations with different seeds
         drawn from ``random_state``, each followed by the full optimisation);
@@ -692,7 +717,7 @@ class SEDS(RegressorMixin, BaseEstimator):
             self.objective
         ]
         lay = _Layout(K, d, w_nll > 0)
-        if self.objective == "mse" and self.init == "likelihood":
+        if self.objective != "likelihood" and self.init == "likelihood":
             # two stages: the likelihood solution is the starting point of the MSE fit
             lay_l = _Layout(K, d, True)
             th_l = _pack(w0, mu0, Sx0, B0, S0, Q0, reg)
