@@ -2,16 +2,14 @@
 
 Protocol (per shape, per repetition ``r`` with seed ``seed + r``):
 
-* demonstrations 1-4 train, 5-7 test (1-based, dataset order);
+* demonstrations 1-4 train, 5-7 test (1-based, dataset order); the test
+  demonstrations enter only :func:`evaluate`, after the fit;
 * the model is fitted on the training demonstrations subsampled every
   ``step`` samples (the original toolbox also subsamples); K chosen by BIC
   (``k="bic"``: BIC of a full-covariance GaussianMixture on the rescaled joint
   data, ``k_range``, on the demonstrations subsampled every ``bic_step``), by
-  cross-validation (``k="cv"``: ``select_n_components_cv``, leave one of the
-  4 *training* demonstrations out, fit on the other 3 subsampled every
-  ``cv_step``, velocity RMSE on the held-out one, mean over the 4 folds,
-  ``cv_k_range``; the CV fits use ``CV_MODEL_KW`` on top of the model
-  settings, i.e. truncated at ``max_iter=150``) or fixed (``k=int``);
+  cross-validation (``k="cv"``: :func:`select_n_components_cv`, leave one of
+  the 4 *training* demonstrations out) or fixed (``k=int``);
 * **velocity RMSE** [mm/s]: for each dimension, sqrt of the mean squared error
   of the predicted velocity at *all* the demonstration positions, then the
   mean over the 2 dimensions;
@@ -22,39 +20,29 @@ Protocol (per shape, per repetition ``r`` with seed ``seed + r``):
   the demonstration has left) from each test demonstration's 20th sample,
   against the demonstration from that sample on; dynamic time warping with a
   Euclidean point cost, *normalised by the length of the optimal warping
-  path* (its number of matched pairs; so: the mean distance between matched
-  points), mean over the 3
-  test demonstrations;
-* fit time [s] (wall clock, including K selection) and the chosen K.
+  path* (so: the mean distance between matched points), mean over the 3 test
+  demonstrations;
+* fit time: wall clock of fitting all (shape, repetition) rows, K selection
+  included, over ``n_jobs`` processes (joblib), and the CPU seconds of each
+  fit; the chosen K.
 
-Defaults (chosen by leave-one-demo-out cross-validation *among the training
-demonstrations 1-4 only*, all 26 shapes, 4 folds; demos 5-7 were not used):
-``step=10`` (100 samples per demonstration; CV velocity RMSE [mm/s] vs
-``step=5``: likelihood 7.10 vs 7.04, MSE 7.19 vs 8.99; and cheaper).
-Likelihood: ``reg=1e-3`` (CV 7.10 -> 6.98, the best tested; ``n_init=3``
-gave the same 6.98 at three times the cost; ``eps=0.03`` was worse, 7.26).
-MSE: ``n_init=3, max_iter=300`` (CV 7.19 -> 6.86; early stopping regularises
-the MSE fit). On the test demos the MSE choice did *not* transfer (test RMSE
-8.1 with two outlier shapes): the MSE objective is fragile. See
-``DEFAULT_MODEL_KW``; explicit ``model_kw`` override them.
+Every run also fits the **baseline**, the previous default settings
+(:data:`BASELINE`: MSE objective, ``n_init=3``, ``max_iter=300``, ``P = I``),
+on the same shapes in the same process, and reports ours / baseline ratios
+beside the reference's published figures (:data:`REFERENCE`).
 
-K by CV vs BIC (likelihood objective, defaults above, all 26 shapes, 1
-repetition; ``k="cv"`` with ``cv_step=25``, ``cv_k_range=range(2, 10)``,
-``max_iter=150`` for the CV fits; the test demos were not used by the choice):
-test RMSE 6.51 +- 2.2 vs 6.53 +- 2.2 mm/s, test edot 0.0915 vs 0.0910, test
-DTW 5.60 vs 6.31 mm, K 7.27 +- 1.8 vs 7.15 +- 1.3; train RMSE 5.62 vs 5.60.
-``cv_step=50`` gave test RMSE 6.45 but test edot 0.095 (worse). CV costs ~2.3 s
-per shape (32 fits) against ~0.9 s for the final fit: about 80 core-seconds of
-fitting for the 26 shapes, i.e. ~40 s with ``n_jobs=2`` on an idle machine (70
-s measured on a loaded one). Since it does not improve test RMSE beyond noise
-and costs edot, ``k="bic"`` stays the default; ``k="cv"`` is an option.
+Default settings (:data:`DEFAULTS`) were selected by leave-one-demonstration-out
+cross-validation among the training demonstrations 1-4 only (fit on 3, score
+on the fourth, 4 folds, all 26 shapes); demonstrations 5-7 played no part. The
+selection, its figures and the log of every look at the test figures are in
+the README's LASA section.
 
-Aggregates are mean and std over all (shape, repetition) rows. ``n_jobs > 1``
-runs the (shape, repetition) rows in parallel processes (joblib; same rows).
+Aggregates are mean and std over all (shape, repetition) rows.
 """
 
 from __future__ import annotations
 
+import os
 import time
 from typing import Any, Iterable
 
@@ -76,6 +64,27 @@ REFERENCE = {
     "k": (5.7, 2.2),
     "worst_shapes": ["Line", "JShape_2", "Zshape"],
 }
+
+#: The benchmark's settings (see the module docstring for how they were chosen):
+#: ``k``, ``step``, ``bic_step``, ``k_range`` of the protocol, and ``model`` (SEDS parameters).
+DEFAULTS: dict[str, Any] = {
+    "k": "bic",
+    "step": 10,
+    "bic_step": 25,
+    "k_range": (1, 11),
+    "model": {"objective": "likelihood", "reg": 1e-3, "lyapunov": "data", "lyapunov_max_cond": 100.0},
+}
+
+#: The previous default settings, fitted in every run as the in-run baseline.
+BASELINE: dict[str, Any] = {
+    "k": "bic",
+    "step": 10,
+    "bic_step": 25,
+    "k_range": (1, 11),
+    "model": {"objective": "mse", "n_init": 3, "max_iter": 300},
+}
+
+METRICS = ("train_rmse", "test_rmse", "train_edot", "test_edot", "test_dtw", "k", "fit_cpu_s")
 
 
 def dtw_distance(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
@@ -103,9 +112,9 @@ def dtw_distance(a: NDArray[np.float64], b: NDArray[np.float64]) -> float:
         t_len = np.where(use_diag, diag_len, prev_len) + 1.0
         S = np.cumsum(c)
         vals = t - S  # D[i, j] = S_j + min_{l <= j} (t_l - S_l)
-        run = np.minimum.accumulate(vals)
-        arg = np.maximum.accumulate(np.where(vals <= run, idx, 0))
-        prev = S + run
+        run_ = np.minimum.accumulate(vals)
+        arg = np.maximum.accumulate(np.where(vals <= run_, idx, 0))
+        prev = S + run_
         prev_len = t_len[arg] + (idx - arg)
     return float(prev[-1] / prev_len[-1])
 
@@ -128,20 +137,19 @@ def edot(pred: NDArray[np.float64], true: NDArray[np.float64]) -> float:
 def select_n_components_cv(
     train: list[Demo],
     k_range: Iterable[int],
-    objective: str = "likelihood",
     *,
     step: int = 20,
     random_state: int | None = 0,
     **model_kw: Any,
-) -> tuple[int, list[dict[str, float]]]:
+) -> tuple[int, list[dict[str, Any]]]:
     """Pick K by leave-one-demonstration-out cross-validation over ``train`` only.
 
     For each K in ``k_range`` and each demonstration ``i``: fit ``SEDS`` on the
     other demonstrations (subsampled every ``step`` samples) and score the
-    velocity RMSE (``velocity_rmse``) on all samples of demonstration ``i``.
-    Returns ``(best_k, table)``; ``table`` has one row ``{"k", "cv_rmse",
-    "fold_rmse"}`` per K; the best K has the lowest mean fold RMSE (ties: the
-    smaller K). Deterministic for an integer ``random_state``.
+    velocity RMSE (:func:`velocity_rmse`) on all samples of demonstration
+    ``i``. Returns ``(best_k, table)``; ``table`` has one row ``{"k",
+    "cv_rmse", "fold_rmse"}`` per K; the best K has the lowest mean fold RMSE
+    (ties: the smaller K). Deterministic for an integer ``random_state``.
     """
     if len(train) < 2:
         raise ValueError("cross-validation needs at least 2 demonstrations")
@@ -155,7 +163,7 @@ def select_n_components_cv(
             V = np.vstack([d.vel[::step] for d in rest])
             if len(X) < max(2, kk):
                 break
-            m = SEDS(n_components=kk, objective=objective, random_state=random_state, **model_kw).fit(X, V)
+            m = SEDS(n_components=kk, random_state=random_state, **model_kw).fit(X, V)
             folds.append(velocity_rmse(m.velocity(held.pos), held.vel))
         else:
             table.append({"k": kk, "cv_rmse": float(np.mean(folds)), "fold_rmse": folds})
@@ -165,36 +173,36 @@ def select_n_components_cv(
     return int(best["k"]), table
 
 
-def _shape_row(
-    name: str,
-    objective: str,
-    k: int | str,
-    seed: int,
-    step: int,
-    bic_step: int,
-    k_range: range,
-    model_kw: dict,
-    cv_step: int = 25,
-    cv_k_range: range = range(2, 10),
-    cv_kw: dict | None = None,
-) -> dict[str, Any]:
-    demos = load_shape(name)
-    train, test = demos[:4], demos[4:]
+def fit_shape(train: list[Demo], settings: dict[str, Any], seed: int) -> tuple[SEDS, dict[str, Any]]:
+    """Fit SEDS to the training demonstrations ``train`` with ``settings`` (as :data:`DEFAULTS`).
+
+    Touches nothing but ``train``. Returns ``(model, facts)``, facts
+    ``{"k", "fit_cpu_s", "fit_wall_s", "n_iter", "converged"}`` (times include
+    the choice of K).
+    """
+    step, k, model_kw = int(settings["step"]), settings["k"], dict(settings["model"])
     X = np.vstack([d.pos[::step] for d in train])
     V = np.vstack([d.vel[::step] for d in train])
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     if k == "bic":
-        Xb = np.vstack([d.pos[::bic_step] for d in train])
-        Vb = np.vstack([d.vel[::bic_step] for d in train])
-        kk, _ = select_n_components_bic(Xb, Vb, k_range, criterion_model="gmm", random_state=seed)
+        bs = int(settings["bic_step"])
+        Xb = np.vstack([d.pos[::bs] for d in train])
+        Vb = np.vstack([d.vel[::bs] for d in train])
+        kk, _ = select_n_components_bic(Xb, Vb, range(*settings["k_range"]), criterion_model="gmm", random_state=seed)
     elif k == "cv":
-        kk, _ = select_n_components_cv(
-            train, cv_k_range, objective, step=cv_step, random_state=seed, **{**model_kw, **(cv_kw or {})}
-        )
+        cv_kw = {**model_kw, **settings.get("cv_model", {})}
+        kk, _ = select_n_components_cv(train, range(*settings["cv_k_range"]), step=int(settings["cv_step"]),
+                                       random_state=seed, **cv_kw)  # fmt: skip
     else:
         kk = int(k)
-    model = SEDS(n_components=kk, objective=objective, random_state=seed, **model_kw).fit(X, V)
-    fit_time = time.perf_counter() - t0
+    model = SEDS(n_components=kk, random_state=seed, **model_kw).fit(X, V)
+    facts = {"k": kk, "fit_cpu_s": time.process_time() - c0, "fit_wall_s": time.perf_counter() - t0,
+             "n_iter": int(model.n_iter_), "converged": bool(model.converged_)}  # fmt: skip
+    return model, facts
+
+
+def evaluate(model: SEDS, train: list[Demo], test: list[Demo]) -> dict[str, float]:
+    """Train and test velocity RMSE [mm/s] and edot, and the rollout DTW [mm] on the test demonstrations."""
     Xtr, Vtr = np.vstack([d.pos for d in train]), np.vstack([d.vel for d in train])
     Xte, Vte = np.vstack([d.pos for d in test]), np.vstack([d.vel for d in test])
     ptr, pte = model.velocity(Xtr), model.velocity(Xte)
@@ -204,12 +212,6 @@ def _shape_row(
         traj = rollout(model, ref[0], d.dt, n_steps=len(ref) - 1)[:, 0, :]
         dtws.append(dtw_distance(traj, ref))
     return {
-        "shape": name,
-        "seed": seed,
-        "k": kk,
-        "fit_time_s": fit_time,
-        "n_iter": model.n_iter_,
-        "converged": model.converged_,
         "train_rmse": velocity_rmse(ptr, Vtr),
         "test_rmse": velocity_rmse(pte, Vte),
         "train_edot": edot(ptr, Vtr),
@@ -218,98 +220,128 @@ def _shape_row(
     }
 
 
-#: SEDS settings per objective used unless overridden (see the module docstring).
-DEFAULT_MODEL_KW: dict[str, dict[str, Any]] = {
-    "likelihood": {"reg": 1e-3},
-    "mse": {"n_init": 3, "max_iter": 300},
-}
+def _fit_job(name: str, settings: dict[str, Any], seed: int) -> tuple[SEDS, dict[str, Any]]:
+    return fit_shape(load_shape(name)[:4], settings, seed)
 
-#: Extra SEDS settings of the cross-validation fits of ``k="cv"`` (on top of the model's; cheap, truncated fits).
-CV_MODEL_KW: dict[str, Any] = {"max_iter": 150}
 
-METRICS = ("train_rmse", "test_rmse", "train_edot", "test_edot", "test_dtw", "k", "fit_time_s")
+def _eval_job(name: str, model: SEDS) -> dict[str, float]:
+    demos = load_shape(name)
+    return evaluate(model, demos[:4], demos[4:])
+
+
+def _parallel(fn, args: list[tuple], n_jobs: int, label: str) -> list[Any]:
+    if n_jobs == 1:
+        out = []
+        with progress(label, len(args)) as bar:
+            for a in args:
+                out.append(fn(*a))
+                bar.advance(str(a[0]))
+        return out
+    from joblib import Parallel, delayed
+
+    return Parallel(n_jobs=n_jobs)(delayed(fn)(*a) for a in args)
+
+
+def run_settings(shapes: list[str], settings: dict[str, Any], repetitions: int, seed: int, n_jobs: int,
+                 label: str = "lasa") -> dict[str, Any]:  # fmt: skip
+    """Fit every (shape, repetition) row with ``settings`` (timed), then evaluate them; rows and aggregates."""
+    jobs = [(name, settings, seed + r) for r in range(repetitions) for name in shapes]
+    t0 = time.perf_counter()
+    fitted = _parallel(_fit_job, jobs, n_jobs, f"{label}: fit")
+    fit_wall = time.perf_counter() - t0
+    scores = _parallel(_eval_job, [(name, m) for (name, _, _), (m, _) in zip(jobs, fitted)], n_jobs,
+                       f"{label}: evaluate")  # fmt: skip
+    rows = [{"shape": name, "seed": s, **facts, **sc} for (name, _, s), (_, facts), sc in zip(jobs, fitted, scores)]
+    agg = {}
+    for mtr in METRICS:
+        v = np.array([row[mtr] for row in rows], dtype=float)
+        agg[mtr] = {"mean": float(v.mean()), "std": float(v.std()), "median": float(np.median(v))}
+    return {"settings": settings, "rows": rows, "aggregate": agg, "fit_wall_s": fit_wall,
+            "fit_cpu_s": float(sum(r["fit_cpu_s"] for r in rows))}  # fmt: skip
+
+
+def settings_with(base: dict[str, Any], **overrides: Any) -> dict[str, Any]:
+    """``base`` with protocol keys (k, step, bic_step, k_range, cv_*) and SEDS parameters overridden."""
+    protocol = {"k", "step", "bic_step", "k_range", "cv_step", "cv_k_range", "cv_model"}
+    out = {**base, "model": dict(base["model"])}
+    for key, value in overrides.items():
+        if value is None:
+            continue
+        if key in protocol:
+            out[key] = value
+        else:
+            out["model"][key] = value
+    if out.get("k") == "cv":
+        out.setdefault("cv_step", 25)
+        out.setdefault("cv_k_range", (2, 10))
+        out.setdefault("cv_model", {"max_iter": 150})
+    return out
 
 
 def run(
     shapes: list[str] | None = None,
     repetitions: int = 1,
-    objective: str = "mse",
-    k: int | str = "bic",
     seed: int = 0,
     *,
-    step: int = 10,
-    bic_step: int = 25,
-    k_range: range = range(1, 11),
-    cv_step: int = 25,
-    cv_k_range: range = range(2, 10),
-    cv_kw: dict[str, Any] | None = None,
-    n_jobs: int = 1,
-    **model_kw: Any,
+    n_jobs: int = 2,
+    baseline: bool = True,
+    **overrides: Any,
 ) -> dict[str, Any]:
-    """Run the benchmark; returns ``{"config", "rows", "aggregate", "reference", "total_time_s"}``.
+    """Run the benchmark with :data:`DEFAULTS` (``overrides``: see :func:`settings_with`).
 
-    ``aggregate[metric] = {"mean", "std"}`` over all rows; ``rows`` has one
-    dict per (shape, repetition); ``model_kw`` go to ``SEDS`` (on top of
-    ``DEFAULT_MODEL_KW[objective]``).
+    Returns ``{"config", "rows", "aggregate", "fit_wall_s", "fit_cpu_s",
+    "reference", "baseline", "ratios", "load", "total_time_s"}``:
+    ``aggregate[metric] = {"mean", "std", "median"}`` over all rows; ``rows``
+    one dict per (shape, repetition); ``baseline`` the same for
+    :data:`BASELINE` (measured in this run; None if ``baseline=False``);
+    ``ratios`` ours / baseline and ours / reference of the mean figures.
     """
-    model_kw = {**DEFAULT_MODEL_KW.get(objective, {}), **model_kw}
     shapes = list(SHAPES) if shapes is None else list(shapes)
+    settings = settings_with(DEFAULTS, **overrides)
+    load0 = os.getloadavg()
     t0 = time.perf_counter()
-    cv_kw = dict(CV_MODEL_KW if cv_kw is None else cv_kw)
-    args = [
-        (name, objective, k, seed + r, step, bic_step, k_range, model_kw, cv_step, cv_k_range, cv_kw)
-        for r in range(repetitions)
-        for name in shapes
-    ]
-    if n_jobs == 1:
-        with progress("lasa", len(args)) as bar:
-            rows = []
-            for a in args:
-                rows.append(_shape_row(*a))
-                bar.advance(f"{a[0]} (seed {a[3]})")
-    else:
-        from joblib import Parallel, delayed
-
-        rows = Parallel(n_jobs=n_jobs)(delayed(_shape_row)(*a) for a in args)
-    agg = {}
-    for mtr in METRICS:
-        v = np.array([row[mtr] for row in rows], dtype=float)
-        agg[mtr] = {"mean": float(v.mean()), "std": float(v.std())}
+    ours = run_settings(shapes, settings, repetitions, seed, n_jobs, "lasa")
+    base = run_settings(shapes, BASELINE, repetitions, seed, n_jobs, "lasa baseline") if baseline else None
+    ratios: dict[str, dict[str, float]] = {"vs_reference": {}, "vs_baseline": {}}
+    for mtr in ("train_rmse", "test_rmse", "train_edot", "test_edot", "k"):
+        ratios["vs_reference"][mtr] = ours["aggregate"][mtr]["mean"] / REFERENCE[mtr][0]
+    if base is not None:
+        for mtr in METRICS:
+            ratios["vs_baseline"][mtr] = ours["aggregate"][mtr]["mean"] / base["aggregate"][mtr]["mean"]
+        ratios["vs_baseline"]["fit_wall_s"] = ours["fit_wall_s"] / base["fit_wall_s"]
     return {
-        "config": {
-            "shapes": shapes,
-            "repetitions": repetitions,
-            "objective": objective,
-            "k": k,
-            "seed": seed,
-            "step": step,
-            "bic_step": bic_step,
-            "k_range": [k_range.start, k_range.stop],
-            "cv_step": cv_step,
-            "cv_k_range": [cv_k_range.start, cv_k_range.stop],
-            "cv_kw": cv_kw,
-            "n_jobs": n_jobs,
-            "model_kw": model_kw,
-        },
-        "rows": rows,
-        "aggregate": agg,
+        "config": {"shapes": shapes, "repetitions": repetitions, "seed": seed, "n_jobs": n_jobs, **settings},
+        "rows": ours["rows"],
+        "aggregate": ours["aggregate"],
+        "fit_wall_s": ours["fit_wall_s"],
+        "fit_cpu_s": ours["fit_cpu_s"],
         "reference": REFERENCE,
+        "baseline": base,
+        "ratios": ratios,
+        "load": {"loadavg_1min_start": load0[0], "loadavg_1min_end": os.getloadavg()[0], "cpu_count": os.cpu_count()},
         "total_time_s": time.perf_counter() - t0,
     }
 
 
 def format_table(result: dict[str, Any]) -> str:
-    """A plain-text table of the rows, the aggregate (mean +- std) and the reference."""
-    cols = ("k", "train_rmse", "test_rmse", "train_edot", "test_edot", "test_dtw", "fit_time_s")
+    """A plain-text table of the rows, the aggregate (mean +- std), the baseline and the reference."""
+    cols = ("k", "train_rmse", "test_rmse", "train_edot", "test_edot", "test_dtw", "fit_cpu_s")
     w = 14
     lines = ["shape".ljust(18) + "".join(c.rjust(w) for c in cols)]
     for r in result["rows"]:
         lines.append(f"{r['shape']:<18}" + "".join(f"{float(r[c]):{w}.3f}" for c in cols))
-    a = result["aggregate"]
-    lines.append("mean +- std".ljust(18) + "".join(f"{a[c]['mean']:.3g}+-{a[c]['std']:.2g}".rjust(w) for c in cols))
+
+    def agg_line(label: str, a: dict[str, Any]) -> str:
+        return label.ljust(18) + "".join(f"{a[c]['mean']:.3g}+-{a[c]['std']:.2g}".rjust(w) for c in cols)
+
+    lines.append(agg_line("mean +- std", result["aggregate"]))
+    if result.get("baseline"):
+        lines.append(agg_line("baseline", result["baseline"]["aggregate"]))
     ref = result["reference"]
     lines.append(
         "reference".ljust(18)
         + "".join((f"{ref[c][0]:.3g}+-{ref[c][1]:.2g}" if c in ref else "-").rjust(w) for c in cols)
     )
+    lines.append(f"fit wall clock, all rows: {result['fit_wall_s']:.1f} s"
+                 + (f" (baseline {result['baseline']['fit_wall_s']:.1f} s)" if result.get("baseline") else ""))  # fmt: skip
     return "\n".join(lines)

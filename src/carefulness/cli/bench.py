@@ -21,6 +21,7 @@ class Objective(str, Enum):
 
     likelihood = "likelihood"
     mse = "mse"
+    mixed = "mixed"
 
 
 def parse_k(value: str) -> int | str:
@@ -70,16 +71,19 @@ def lasa(
     json_out: JsonOpt,
     shapes: Annotated[Optional[list[str]], typer.Option("--shape", help="Only these LASA shapes (repeat); default all 26.")] = None,
     repetitions: Annotated[int, typer.Option(help="Repetitions with different seeds.")] = 1,
-    objective: Annotated[Objective, typer.Option(help="The SEDS objective.")] = Objective.mse,
-    k: Annotated[str, typer.Option(
-        help="Components per shape: a number, 'bic', or 'cv' (leave-one-demonstration-out on the training demos).",
-        parser=parse_k)] = "bic",
+    objective: Annotated[Optional[Objective], typer.Option(help="The SEDS objective (default: the benchmark's).")] = None,
+    k: Annotated[Optional[str], typer.Option(
+        help="Components per shape: a number, 'bic', or 'cv' (leave-one-demonstration-out on the training demos); "
+             "default: the benchmark's.", parser=parse_k)] = None,
     seed: Annotated[int, typer.Option(help="Seed of the first repetition.")] = 0,
+    n_jobs: Annotated[int, typer.Option(help="Processes fitting the shapes in parallel.", min=1)] = 2,
+    baseline: Annotated[bool, typer.Option(help="Also fit the previous default settings, for in-run ratios.")] = True,
 ) -> None:
-    """SEDS on the LASA handwriting set: velocity RMSE, edot, DTW and fit time per shape."""
+    """SEDS on the LASA handwriting set: velocity RMSE, edot, DTW and fit time per shape, against a baseline."""
     from carefulness.bench.lasa import run
 
-    _done(run(shapes=shapes or None, repetitions=repetitions, objective=objective.value, k=k, seed=seed), json_out)
+    _done(run(shapes=shapes or None, repetitions=repetitions, seed=seed, n_jobs=n_jobs, baseline=baseline,
+              objective=objective.value if objective else None, k=k), json_out)  # fmt: skip
 
 
 @app.command("controller")
