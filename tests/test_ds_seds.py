@@ -19,7 +19,7 @@ from _ds_data import reaching_1d, spiral
 from carefulness.ds import SEDS, GMRParams, rollout, select_n_components_bic
 
 # The analytic gradient is checked on the private objective itself (no public face has it).
-from carefulness.ds.seds import RATE_CAP, VAR_CAP, _Layout, _objective
+from carefulness.ds.seds import RATE_CAP, VAR_CAP, _Layout, _objective, lyapunov_from_data, lyapunov_violation
 
 # --------------------------------------------------------------------------- gradients
 
@@ -199,6 +199,58 @@ def test_n_init_keeps_the_best_start():
         SEDS(n_init=0).fit(X, V)
 
 
+def _non_normal_demos(seed: int = 0):
+    """Demonstrations of xdot = A x with A Hurwitz but A + A^T indefinite: |x| grows at first, x^T P x does not."""
+    A = np.array([[-1.0, 6.0], [0.0, -1.5]])
+    rng = np.random.default_rng(seed)
+    xs, vs = [], []
+    for _ in range(4):
+        x = rng.uniform(-1, 1, size=2) * 10
+        for _ in range(150):
+            xs.append(x.copy())
+            vs.append(A @ x)
+            x = x + 0.02 * (A @ x)
+    return np.array(xs), np.array(vs), A
+
+
+def test_lyapunov_from_data_finds_a_certificate_the_identity_misses():
+    X, V, A = _non_normal_demos()
+    assert lyapunov_violation(np.eye(2), X, V) > 0.05  # many samples move away from the origin
+    P = lyapunov_from_data(X, V, max_cond=1e3)
+    np.testing.assert_allclose(P, P.T)
+    lam = np.linalg.eigvalsh(P)
+    assert lam.min() > 0 and np.prod(lam) == pytest.approx(1.0) and lam.max() / lam.min() <= 1e3 * (1 + 1e-9)
+    assert lyapunov_violation(P, X, V) < 1e-3
+    # the cap binds: an eigenvalue ratio of at most 2 cannot certify this system
+    P2 = lyapunov_from_data(X, V, max_cond=2.0)
+    lam2 = np.linalg.eigvalsh(P2)
+    assert lam2.max() / lam2.min() <= 2.0 * (1 + 1e-9)
+    assert lyapunov_violation(P2, X, V) > lyapunov_violation(P, X, V)
+    # the penalty shrinks P towards I; d = 1 gives [[1]]
+    P3 = lyapunov_from_data(X, V, max_cond=1e3, penalty=1.0)
+    assert np.sum(np.log(np.linalg.eigvalsh(P3)) ** 2) < np.sum(np.log(lam) ** 2)
+    np.testing.assert_array_equal(lyapunov_from_data(X[:, :1], V[:, :1]), np.eye(1))
+    # contraction loses nothing; pure expansion loses all the velocity energy
+    assert lyapunov_violation(np.eye(2), X, -X) == 0.0
+    assert lyapunov_violation(np.eye(2), X, X) == pytest.approx(1.0)
+
+
+def test_lyapunov_data_fits_what_the_identity_cannot():
+    X, V, _ = _non_normal_demos()
+    ident = SEDS(3, random_state=0, reg=1e-2).fit(X, V)
+    learned = SEDS(3, random_state=0, reg=1e-2, lyapunov="data", lyapunov_max_cond=1e3).fit(X, V)
+    _check_constraints(ident, X, V)
+    _check_constraints(learned, X, V)
+    assert not np.allclose(learned.lyapunov_, np.eye(2))
+    # with |x|^2 as the certificate, f can follow none of the samples that move away from the origin
+    assert learned.mse_ < 0.5 * ident.mse_
+    rep = learned.constraint_report()
+    assert rep["max_eig_sym_A"] < 0 and rep["min_eig_cov"] > 0
+    # A_k + A_k^T alone need not be negative definite any more; A_k^T P + P A_k is
+    P = learned.lyapunov_
+    assert all(np.max(np.linalg.eigvalsh(Ak.T @ P + P @ Ak)) < 0 for Ak in learned.A_)
+
+
 # --------------------------------------------------------------------------- estimator API
 
 
@@ -206,7 +258,7 @@ def test_params_and_errors():
     m = SEDS(n_components=4, objective="mse", max_iter=7, tol=1e-5, reg=1e-3, random_state=3)
     assert m.get_params() == dict(
         n_components=4, objective="mse", max_iter=7, tol=1e-5, reg=1e-3, eps=1e-3, init="gmm", n_init=1, random_state=3,
-        likelihood_weight=0.1, lyapunov="identity", lyapunov_max_cond=100.0,
+        likelihood_weight=0.1, lyapunov="identity", lyapunov_max_cond=100.0, lyapunov_penalty=0.0,
     )
     assert clone(m).set_params(n_components=2).n_components == 2
     with pytest.raises(NotFittedError):
@@ -218,6 +270,8 @@ def test_params_and_errors():
         SEDS(lyapunov="bogus").fit(X, V)
     with pytest.raises(ValueError, match="lyapunov_max_cond"):
         SEDS(lyapunov_max_cond=0.5).fit(X, V)
+    with pytest.raises(ValueError, match="lyapunov_penalty"):
+        SEDS(lyapunov_penalty=-1.0).fit(X, V)
     with pytest.raises(ValueError, match="likelihood_weight"):
         SEDS(objective="mixed", likelihood_weight=-1.0).fit(X, V)
     with pytest.raises(ValueError, match="columns"):

@@ -429,13 +429,17 @@ def lyapunov_violation(P: ArrayLike, X: ArrayLike, Xdot: ArrayLike) -> float:
     return float(lost.sum() / max(float(np.sum(V * V)), 1e-300))
 
 
-def lyapunov_from_data(X: ArrayLike, Xdot: ArrayLike, max_cond: float = 100.0, n_starts: int = 8) -> NDArray[np.float64]:
+def lyapunov_from_data(
+    X: ArrayLike, Xdot: ArrayLike, max_cond: float = 100.0, penalty: float = 0.0, n_starts: int = 8
+) -> NDArray[np.float64]:
     """The quadratic Lyapunov matrix P (det 1, eigenvalue ratio <= ``max_cond``) the data violate least.
 
-    Minimises :func:`lyapunov_violation` over ``P = expm(H)``, H symmetric
-    and trace-free with eigenvalues squashed into ``[-log(max_cond) / 2,
-    log(max_cond) / 2]``, from ``n_starts`` deterministic starts (the first is
-    P = I), by L-BFGS-B; returns the best P (d, d). For d = 1, P = [[1]].
+    Minimises :func:`lyapunov_violation` ``+ penalty * |log P|_F^2`` (the
+    penalty shrinks P towards I where little is gained) over ``P = expm(H)``,
+    H symmetric and trace-free with eigenvalues squashed into
+    ``[-log(max_cond) / 2, log(max_cond) / 2]``, from ``n_starts``
+    deterministic starts (the first is P = I), by L-BFGS-B; returns the best
+    P (d, d). For d = 1, P = [[1]].
     """
     X = np.asarray(X, dtype=np.float64)
     V = np.asarray(Xdot, dtype=np.float64)
@@ -448,7 +452,11 @@ def lyapunov_from_data(X: ArrayLike, Xdot: ArrayLike, max_cond: float = 100.0, n
     starts = [np.zeros(nv)] + [kappa * rng.normal(size=nv) for _ in range(n_starts - 1)]
 
     def loss(v: NDArray[np.float64]) -> float:
-        return lyapunov_violation(_spd_from(v, d, kappa), X, V)
+        P = _spd_from(v, d, kappa)
+        out = lyapunov_violation(P, X, V)
+        if penalty:
+            out += penalty * float(np.sum(np.log(np.linalg.eigvalsh(P)) ** 2))
+        return out
 
     best = (loss(starts[0]), starts[0])
     for v0 in starts:
@@ -517,6 +525,9 @@ class SEDS(RegressorMixin, BaseEstimator):
         motions). For d = 1 both are the same.
     lyapunov_max_cond : float, default 100
         Largest eigenvalue ratio of P with ``lyapunov="data"``.
+    lyapunov_penalty : float, default 0
+        Shrinkage of P towards I with ``lyapunov="data"``: the weight of
+        ``|log P|_F^2`` beside the violation share (:func:`lyapunov_from_data`).
 
     Attributes (after ``fit``)
     --------------------------
@@ -560,6 +571,7 @@ class SEDS(RegressorMixin, BaseEstimator):
         likelihood_weight: float = 0.1,
         lyapunov: str = "identity",
         lyapunov_max_cond: float = 100.0,
+        lyapunov_penalty: float = 0.0,
     ) -> None:
         self.n_components = n_components
         self.objective = objective
@@ -573,6 +585,7 @@ class SEDS(RegressorMixin, BaseEstimator):
         self.likelihood_weight = likelihood_weight
         self.lyapunov = lyapunov
         self.lyapunov_max_cond = lyapunov_max_cond
+        self.lyapunov_penalty = lyapunov_penalty
 
     # -- scikit-learn plumbing ------------------------------------------------
 
@@ -590,6 +603,8 @@ class SEDS(RegressorMixin, BaseEstimator):
             raise ValueError(f"lyapunov must be one of {LYAPUNOV}, got {self.lyapunov!r}")
         if not (isinstance(self.lyapunov_max_cond, (float, int, np.floating)) and self.lyapunov_max_cond >= 1):
             raise ValueError(f"lyapunov_max_cond must be a number >= 1, got {self.lyapunov_max_cond!r}")
+        if not (isinstance(self.lyapunov_penalty, (float, int, np.floating)) and self.lyapunov_penalty >= 0):
+            raise ValueError(f"lyapunov_penalty must be a number >= 0, got {self.lyapunov_penalty!r}")
         if self.init not in ("gmm", "likelihood"):
             raise ValueError(f"init must be 'gmm' or 'likelihood', got {self.init!r}")
         if not (isinstance(self.n_components, (int, np.integer)) and self.n_components >= 1):
@@ -634,7 +649,7 @@ class SEDS(RegressorMixin, BaseEstimator):
 
         # the fit runs in y = T x, T = P^(1/2): SEDS there is stable under |y|^2 = x^T P x
         if self.lyapunov == "data":
-            P = lyapunov_from_data(X, V, float(self.lyapunov_max_cond))
+            P = lyapunov_from_data(X, V, float(self.lyapunov_max_cond), float(self.lyapunov_penalty))
         else:
             P = np.eye(d)
         T, Ti = _sqrtm_spd(P)
