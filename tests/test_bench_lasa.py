@@ -80,6 +80,11 @@ def test_run_one_shape():
     assert res["ratios"]["vs_baseline"]["test_rmse"] == pytest.approx(row["test_rmse"] / brow["test_rmse"])
     assert res["ratios"]["vs_reference"]["test_rmse"] == pytest.approx(row["test_rmse"] / bench.REFERENCE["test_rmse"][0])
     assert "Line" in bench.format_table(res) and "baseline" in bench.format_table(res)
+    table = bench.markdown_table(json.loads(json.dumps(res)))  # from the JSON, as the README's table is made
+    lines = table.splitlines()
+    assert len(lines) == 5 and all(line.count("|") == 9 for line in lines)
+    assert f"{row['test_rmse']:.2f} ± 0.00" in lines[2] and f"{brow['test_rmse']:.2f} ± 0.00" in lines[3]
+    assert "6.34 ± 6.71" in lines[4]
     assert bench.run(["Line"], n_jobs=1, baseline=False, k=2, step=50, max_iter=20)["baseline"] is None
 
 

@@ -345,3 +345,43 @@ def format_table(result: dict[str, Any]) -> str:
     lines.append(f"fit wall clock, all rows: {result['fit_wall_s']:.1f} s"
                  + (f" (baseline {result['baseline']['fit_wall_s']:.1f} s)" if result.get("baseline") else ""))  # fmt: skip
     return "\n".join(lines)
+
+
+def markdown_table(result: dict[str, Any]) -> str:
+    """The README's LASA table (Markdown) from a :func:`run` result (or its JSON): ours, the baseline, the reference.
+
+    Mean ± s.d. over the rows; fit time is the wall clock of fitting all rows
+    with ``n_jobs`` processes, and the CPU seconds summed over the fits.
+    """
+
+    def ms(a: dict[str, Any], key: str, fmt: str) -> str:
+        return f"{a[key]['mean']:{fmt}} ± {a[key]['std']:{fmt}}"
+
+    def line(label: str, part: dict[str, Any], n_jobs: int) -> str:
+        a = part["aggregate"]
+        cells = [ms(a, "k", ".1f"), ms(a, "train_rmse", ".2f"), ms(a, "test_rmse", ".2f"), ms(a, "train_edot", ".3f"),
+                 ms(a, "test_edot", ".3f"), ms(a, "test_dtw", ".1f"),
+                 f"{part['fit_wall_s']:.1f} s ({n_jobs} processes; {part['fit_cpu_s']:.0f} CPU s)"]  # fmt: skip
+        return f"| {label} | " + " | ".join(cells) + " |"
+
+    cfg = result["config"]
+    m = cfg["model"]
+    ours = f"ours: {m['objective']}" + (f" (NLL weight {m['likelihood_weight']:g})" if m["objective"] == "mixed" else "")
+    ours += f", P {m.get('lyapunov', 'identity')}, reg {m.get('reg', 1e-4):g}, K {cfg['k']}"
+    if cfg["k"] == "bic":
+        ours += f" in [{cfg['k_range'][0]}, {cfg['k_range'][1] - 1}]"
+    lines = [
+        "| model | K | train RMSE | test RMSE | train edot | test edot | DTW | fit, all shapes |",
+        "|---|---|---|---|---|---|---|---|",
+        line(ours, result, cfg["n_jobs"]),
+    ]
+    if result.get("baseline"):
+        lines.append(line("previous defaults (MSE, n_init 3, max_iter 300, P = I), same run", result["baseline"], cfg["n_jobs"]))
+    ref = result["reference"]
+    lines.append(
+        "| original SEDS (MSE, published, 10 repetitions) | "
+        + " | ".join(f"{ref[c][0]:{f}} ± {ref[c][1]:{f}}" for c, f in
+                     (("k", ".1f"), ("train_rmse", ".2f"), ("test_rmse", ".2f"), ("train_edot", ".3f"), ("test_edot", ".3f")))
+        + " | | |"
+    )  # fmt: skip
+    return "\n".join(lines)
