@@ -19,7 +19,7 @@ from _ds_data import reaching_1d, spiral
 from carefulness.ds import SEDS, GMRParams, rollout, select_n_components_bic
 
 # The analytic gradient is checked on the private objective itself (no public face has it).
-from carefulness.ds.seds import RATE_CAP, VAR_CAP, _Layout, _objective, lyapunov_from_data, lyapunov_violation
+from carefulness.ds.seds import VAR_CAP, _Layout, _objective, lyapunov_from_data, lyapunov_violation
 
 # --------------------------------------------------------------------------- gradients
 
@@ -77,7 +77,7 @@ def _check_constraints(m: SEDS, X=None, V=None) -> None:
                 assert lam.min() >= reg * (1 - 1e-9) and lam.max() <= (reg + cap) * (1 + 1e-9), lam
             Ay = T @ A @ Ti * (sx / sv)
             a = np.linalg.norm(Ay, 2)
-            assert a <= (m.eps + 2 * RATE_CAP) * (1 + 1e-9)
+            assert a <= (m.eps + 2 * m.max_rate) * (1 + 1e-9)
             assert np.max(np.linalg.eigvalsh(0.5 * (Ay + Ay.T))) <= -m.eps * (1 - 1e-9)
             M = np.block([[T / sx, np.zeros((d, d))], [np.zeros((d, d)), T / sv]])
             lam = np.linalg.eigvalsh(M @ c @ M.T)
@@ -99,17 +99,19 @@ _fit_settings = settings(max_examples=12, deadline=None, suppress_health_check=[
 
 
 @_fit_settings
-@example(seed=10000, d=1, K=2, objective="mse", lyapunov="identity")  # a near-empty component's Sigma_x reached ~1e30
+@example(seed=10000, d=1, K=2, objective="mse", lyapunov="identity", max_rate=100.0)  # Sigma_x reached ~1e30
 @given(
     seed=st.integers(0, 10_000),
     d=st.integers(1, 3),
     K=st.integers(1, 3),
     objective=st.sampled_from(["likelihood", "mse", "mixed"]),
     lyapunov=st.sampled_from(["identity", "data"]),
+    max_rate=st.sampled_from([1.0, 100.0]),
 )
-def test_fitted_model_is_stable(seed, d, K, objective, lyapunov):
+def test_fitted_model_is_stable(seed, d, K, objective, lyapunov, max_rate):
     X, V = _random_demos(seed, d)
-    m = SEDS(n_components=K, objective=objective, lyapunov=lyapunov, max_iter=60, random_state=seed).fit(X, V)
+    m = SEDS(n_components=K, objective=objective, lyapunov=lyapunov, max_rate=max_rate, max_iter=60,
+             random_state=seed).fit(X, V)  # fmt: skip
     _check_constraints(m, X, V)
     P = m.lyapunov_
     if lyapunov == "identity" or d == 1:
@@ -258,7 +260,7 @@ def test_params_and_errors():
     m = SEDS(n_components=4, objective="mse", max_iter=7, tol=1e-5, reg=1e-3, random_state=3)
     assert m.get_params() == dict(
         n_components=4, objective="mse", max_iter=7, tol=1e-5, reg=1e-3, eps=1e-3, init="gmm", n_init=1, random_state=3,
-        likelihood_weight=0.1, lyapunov="identity", lyapunov_max_cond=100.0, lyapunov_penalty=0.0,
+        likelihood_weight=0.1, lyapunov="identity", lyapunov_max_cond=100.0, lyapunov_penalty=0.0, max_rate=100.0,
     )
     assert clone(m).set_params(n_components=2).n_components == 2
     with pytest.raises(NotFittedError):

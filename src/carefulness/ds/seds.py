@@ -32,7 +32,7 @@ coordinates below:
 * ``A_k = -(B B^T + eps I) + (S - S^T)``, ``B`` lower triangular, ``S`` strictly
   lower triangular (any matrix with symmetric part ``<= -eps I`` is reachable
   within the bounds), with box bounds on the entries of ``B`` and ``S`` that
-  keep ``|A_k| <= eps + 2 RATE_CAP``;
+  keep ``|A_k| <= eps + 2 max_rate``;
 * ``Sigma_xdot,x,k = A_k Sigma_x,k`` and ``Sigma_xdot,k = A_k Sigma_x,k A_k^T + Q_k``
   where ``Q_k = reg I + c M_r / (1 + tr M_r)`` (bounded like ``Sigma_x,k``) is
   the conditional covariance of ``xdot`` given ``x``;
@@ -96,8 +96,9 @@ LYAPUNOV = ("identity", "data")
 #: every Sigma_x,k and every conditional covariance Q_k has its eigenvalues in
 #: [reg, reg + VAR_CAP * d) (its trace below d * reg + VAR_CAP * d);
 VAR_CAP = 4.0
-#: the symmetric part of every A_k has eigenvalues in [-(eps + RATE_CAP), -eps]
-#: and its antisymmetric part a spectral norm of at most RATE_CAP, so |A_k| <= eps + 2 RATE_CAP;
+#: the symmetric part of every A_k has eigenvalues in [-(eps + max_rate), -eps]
+#: and its antisymmetric part a spectral norm of at most max_rate, so |A_k| <= eps + 2 max_rate
+#: (max_rate, a parameter of SEDS, is RATE_CAP by default);
 RATE_CAP = 100.0
 #: every mu_x,k lies in the data's bounding box widened by MEAN_MARGIN times its extent;
 MEAN_MARGIN = 1.0
@@ -141,11 +142,13 @@ class _Layout:
             i += n
         return out
 
-    def bounds(self, lo: NDArray[np.float64], hi: NDArray[np.float64]) -> list[tuple[float | None, float | None]]:
-        """L-BFGS-B box bounds: logits, means within [lo, hi] (d,), entries of B and S (see RATE_CAP)."""
+    def bounds(
+        self, lo: NDArray[np.float64], hi: NDArray[np.float64], rate: float = RATE_CAP
+    ) -> list[tuple[float | None, float | None]]:
+        """L-BFGS-B box bounds: logits, means within [lo, hi] (d,), entries of B and S (``rate``: see RATE_CAP)."""
         K, d = self.K, self.d
-        b = float(np.sqrt(RATE_CAP / self.nt))  # |B B^T| <= |B|_F^2 <= nt b^2
-        s = RATE_CAP / np.sqrt(2.0 * self.ns) if self.ns else 0.0  # |S - S^T|_2 <= sqrt(2) |S|_F
+        b = float(np.sqrt(rate / self.nt))  # |B B^T| <= |B|_F^2 <= nt b^2
+        s = rate / np.sqrt(2.0 * self.ns) if self.ns else 0.0  # |S - S^T|_2 <= sqrt(2) |S|_F
         out: list[tuple[float | None, float | None]] = [(-LOGIT_CAP, LOGIT_CAP)] * K
         out += [(float(lo[j]), float(hi[j])) for _ in range(K) for j in range(d)]
         dg = np.tril_indices(d)[0] == np.tril_indices(d)[1]
@@ -349,24 +352,27 @@ def _objective(
 # --------------------------------------------------------------------------- #
 
 
-def _project_A(A: NDArray[np.float64], eps: float, margin: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+def _project_A(
+    A: NDArray[np.float64], eps: float, margin: float, rate: float = RATE_CAP
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Split A into (B, S) with A_proj = -(B B^T + eps I) + (S - S^T), within the bounds of the fit.
 
-    The symmetric part's eigenvalues are clipped into [-(eps + 0.9 RATE_CAP / nt), -margin]
-    (margin > eps) and the antisymmetric part's norm below RATE_CAP / 2, so that
+    The symmetric part's eigenvalues are clipped into [-(eps + 0.9 rate / nt), -margin]
+    (margin > eps) and the antisymmetric part's norm below rate / 2, so that
     B and S are inside the fit's box bounds.
     """
     d = A.shape[0]
     sym = 0.5 * (A + A.T)
     anti = 0.5 * (A - A.T)
     lam, U = np.linalg.eigh(sym)
-    lam = np.clip(lam, -(eps + 0.9 * RATE_CAP / (d * (d + 1) / 2)), -margin)
+    margin = min(margin, eps + 0.45 * rate / (d * (d + 1) / 2))
+    lam = np.clip(lam, -(eps + 0.9 * rate / (d * (d + 1) / 2)), -margin)
     P = -(U * lam) @ U.T - eps * np.eye(d)  # = B B^T, positive definite
     B = np.linalg.cholesky(0.5 * (P + P.T))
     S = np.tril(anti, -1)
     nS = np.linalg.norm(S)
-    if d > 1 and nS > 0.45 * RATE_CAP / np.sqrt(d * (d - 1) / 2):
-        S = S * (0.45 * RATE_CAP / np.sqrt(d * (d - 1) / 2) / nS)
+    if d > 1 and nS > 0.45 * rate / np.sqrt(d * (d - 1) / 2):
+        S = S * (0.45 * rate / np.sqrt(d * (d - 1) / 2) / nS)
     return B, S
 
 
@@ -525,6 +531,12 @@ class SEDS(RegressorMixin, BaseEstimator):
         motions). For d = 1 both are the same.
     lyapunov_max_cond : float, default 100
         Largest eigenvalue ratio of P with ``lyapunov="data"``.
+    max_rate : float, default RATE_CAP (100)
+        Bound on the gains, in rescaled units (velocity RMS over position RMS):
+        the symmetric part of every ``A_k`` has eigenvalues in
+        ``[-(eps + max_rate), -eps]`` and its antisymmetric part a norm of at
+        most ``max_rate``. A small bound keeps a near-empty component from
+        carrying a huge gain into regions without data.
     lyapunov_penalty : float, default 0
         Shrinkage of P towards I with ``lyapunov="data"``: the weight of
         ``|log P|_F^2`` beside the violation share (:func:`lyapunov_from_data`).
@@ -572,6 +584,7 @@ class SEDS(RegressorMixin, BaseEstimator):
         lyapunov: str = "identity",
         lyapunov_max_cond: float = 100.0,
         lyapunov_penalty: float = 0.0,
+        max_rate: float = RATE_CAP,
     ) -> None:
         self.n_components = n_components
         self.objective = objective
@@ -586,6 +599,7 @@ class SEDS(RegressorMixin, BaseEstimator):
         self.lyapunov = lyapunov
         self.lyapunov_max_cond = lyapunov_max_cond
         self.lyapunov_penalty = lyapunov_penalty
+        self.max_rate = max_rate
 
     # -- scikit-learn plumbing ------------------------------------------------
 
@@ -613,7 +627,7 @@ class SEDS(RegressorMixin, BaseEstimator):
             raise ValueError(f"max_iter must be an int >= 1, got {self.max_iter!r}")
         if not (isinstance(self.n_init, (int, np.integer)) and self.n_init >= 1):
             raise ValueError(f"n_init must be an int >= 1, got {self.n_init!r}")
-        for name in ("tol", "reg", "eps", "likelihood_weight"):
+        for name in ("tol", "reg", "eps", "likelihood_weight", "max_rate"):
             v = getattr(self, name)
             if not (isinstance(v, (float, int, np.floating)) and v > 0):
                 raise ValueError(f"{name} must be a positive number, got {v!r}")
@@ -715,7 +729,7 @@ class SEDS(RegressorMixin, BaseEstimator):
         for k in range(K):
             c = gm.covariances_[k]
             Ak = np.linalg.solve(c[:d, :d], c[:d, d:]).T
-            Bk, Sk = _project_A(Ak, eps, margin)
+            Bk, Sk = _project_A(Ak, eps, margin, float(self.max_rate))
             Bs.append(Bk)
             Ss.append(Sk)
             As.append(-(Bk @ Bk.T + eps * np.eye(d)) + (Sk - Sk.T))
@@ -737,7 +751,7 @@ class SEDS(RegressorMixin, BaseEstimator):
             lay_l = _Layout(K, d, True)
             th_l = _pack(w0, mu0, Sx0, B0, S0, Q0, reg)
             r_l = minimize(_objective, th_l, args=(lay_l, XT, VT, 0.0, 1.0, reg, eps), jac=True,
-                           method="L-BFGS-B", bounds=lay_l.bounds(lo, hi), options=opts)  # fmt: skip
+                           method="L-BFGS-B", bounds=lay_l.bounds(lo, hi, float(self.max_rate)), options=opts)  # fmt: skip
             if np.all(np.isfinite(r_l.x)):
                 th_l = r_l.x
             n_iter += int(r_l.nit)
@@ -745,7 +759,7 @@ class SEDS(RegressorMixin, BaseEstimator):
         else:
             theta0 = _pack(w0, mu0, Sx0, B0, S0, Q0 if lay.with_r else None, reg)
         args = (lay, XT, VT, w_mse, w_nll, reg, eps)
-        res = minimize(_objective, theta0, args=args, jac=True, method="L-BFGS-B", bounds=lay.bounds(lo, hi),
+        res = minimize(_objective, theta0, args=args, jac=True, method="L-BFGS-B", bounds=lay.bounds(lo, hi, float(self.max_rate)),
                        options=opts)  # fmt: skip
         if np.all(np.isfinite(res.x)) and np.isfinite(res.fun):
             return float(res.fun), res.x, lay, n_iter + int(res.nit), bool(res.success)
