@@ -19,45 +19,72 @@ from _ds_data import reaching_1d, spiral
 from carefulness.ds import SEDS, GMRParams, rollout, select_n_components_bic
 
 # The analytic gradient is checked on the private objective itself (no public face has it).
-from carefulness.ds.seds import _Layout, _objective
+from carefulness.ds.seds import VAR_CAP, _Layout, _objective, lyapunov_from_data, lyapunov_violation
 
 # --------------------------------------------------------------------------- gradients
 
 
-@pytest.mark.parametrize("objective", ["likelihood", "mse"])
+@pytest.mark.parametrize("w_mse,w_nll", [(0.0, 1.0), (1.0, 0.0), (0.7, 0.3)])
 @pytest.mark.parametrize("d,K", [(1, 3), (2, 2), (3, 2)])
-def test_analytic_gradient_matches_finite_differences(objective, d, K):
+def test_analytic_gradient_matches_finite_differences(w_mse, w_nll, d, K):
     rng = np.random.default_rng(d * 10 + K)
-    lay = _Layout(K, d, objective == "likelihood")
+    lay = _Layout(K, d, w_nll > 0)
     X = rng.normal(size=(40, d))
     V = -X + 0.3 * rng.normal(size=(40, d))
     theta = 0.5 * rng.normal(size=lay.size)
-    J, g = _objective(theta, lay, X, V, objective, 1e-4, 1e-3)
-    gn = approx_fprime(theta, lambda t: _objective(t, lay, X, V, objective, 1e-4, 1e-3)[0], 1e-7)
+
+    def f(t):
+        return _objective(t, lay, X.T.copy(), V.T.copy(), w_mse, w_nll, 1e-4, 1e-3)
+
+    J, g = f(theta)
+    gn = approx_fprime(theta, lambda t: f(t)[0], 1e-7)
     np.testing.assert_allclose(g, gn, rtol=1e-4, atol=2e-6 * max(1.0, np.abs(g).max()))
 
 
 # --------------------------------------------------------------------------- stability, property-based
 
 
-def _check_constraints(m: SEDS) -> None:
+def _sqrtm(P):
+    lam, U = np.linalg.eigh(P)
+    return (U * np.sqrt(lam)) @ U.T
+
+
+def _check_constraints(m: SEDS, X=None, V=None) -> None:
+    """The SEDS constraints under V(x) = x^T P x; with the training data, also the documented bounds."""
     d = m.n_features_in_
+    P = m.lyapunov_
+    np.testing.assert_allclose(np.linalg.det(P), 1.0, rtol=1e-9)
+    T = _sqrtm(P)
+    Ti = np.linalg.inv(T)
     for k in range(m.n_components):
         A = m.A_[k]
-        assert np.max(np.linalg.eigvalsh(A + A.T)) < 0
+        assert np.max(np.linalg.eigvalsh(A.T @ P + P @ A)) < 0
         np.testing.assert_allclose(m.means_[k, d:], A @ m.means_[k, :d], rtol=1e-12, atol=1e-12)
-        # Sigma_k positive definite <=> Sigma_x,k and its Schur complement (the conditional
-        # covariance Q_k) are, given Sigma_k = [[Sx, Sx A^T], [A Sx, A Sx A^T + Q]]. (Checked
-        # this way, not by eigvalsh(Sigma_k): a near-empty component's Sx may grow to ~1e30 on
-        # random data, and eigvalsh of the joint matrix then rounds its smallest eigenvalue to 0.)
+        # Sigma_k = [[Sx, Sx A^T], [A Sx, A Sx A^T + Q]] with Sx, Q (the conditional covariance) positive definite
         c, Sx, Q = m.covariances_[k], m.covariances_[k, :d, :d], m.conditional_covariances_[k]
         assert np.min(np.linalg.eigvalsh(Sx)) > 0 and np.min(np.linalg.eigvalsh(Q)) > 0
+        assert np.min(np.linalg.eigvalsh(c)) > 0
         assembled = np.block([[Sx, Sx @ A.T], [A @ Sx, A @ Sx @ A.T + Q]])
         np.testing.assert_allclose(c, assembled, rtol=1e-9, atol=1e-12 * np.abs(assembled).max())
         # A is the GMR regression matrix of the joint covariance
         np.testing.assert_allclose(c[d:, :d] @ np.linalg.inv(c[:d, :d]), A, rtol=1e-6, atol=1e-8)
+        if X is not None:
+            # bounded and well-conditioned, in the coordinates of the fit: y = T x, rescaled to RMS 1
+            sx, sv = np.sqrt(np.mean(np.square(X @ T))), np.sqrt(np.mean(np.square(V @ T)))
+            cap, reg = VAR_CAP * d, m.reg
+            for S, s in ((T @ Sx @ T, sx), (T @ Q @ T, sv)):
+                lam = np.linalg.eigvalsh(S) / s**2
+                assert lam.min() >= reg * (1 - 1e-9) and lam.max() <= (reg + cap) * (1 + 1e-9), lam
+            Ay = T @ A @ Ti * (sx / sv)
+            a = np.linalg.norm(Ay, 2)
+            assert a <= (m.eps + 2 * m.max_rate) * (1 + 1e-9)
+            assert np.max(np.linalg.eigvalsh(0.5 * (Ay + Ay.T))) <= -m.eps * (1 - 1e-9)
+            M = np.block([[T / sx, np.zeros((d, d))], [np.zeros((d, d)), T / sv]])
+            lam = np.linalg.eigvalsh(M @ c @ M.T)
+            assert lam.min() >= reg / (1 + a) ** 2 * (1 - 1e-9) and lam.max() <= (reg + cap) * (1 + a) ** 2
     np.testing.assert_allclose(m.priors_.sum(), 1.0)
     assert np.all(m.priors_ > 0)
+    assert m.constraint_report()["max_eig_sym_A"] < 0
 
 
 def _random_demos(seed: int, d: int, n: int = 80):
@@ -68,50 +95,59 @@ def _random_demos(seed: int, d: int, n: int = 80):
     return X, V
 
 
-_fit_settings = settings(max_examples=10, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+_fit_settings = settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 @_fit_settings
-@example(seed=10000, d=1, K=2, objective="mse")  # a near-empty component's Sigma_x reaches ~1e30
+@example(seed=10000, d=1, K=2, objective="mse", lyapunov="identity", max_rate=100.0)  # Sigma_x reached ~1e30
 @given(
     seed=st.integers(0, 10_000),
     d=st.integers(1, 3),
     K=st.integers(1, 3),
-    objective=st.sampled_from(["likelihood", "mse"]),
+    objective=st.sampled_from(["likelihood", "mse", "mixed"]),
+    lyapunov=st.sampled_from(["identity", "data"]),
+    max_rate=st.sampled_from([1.0, 100.0]),
 )
-def test_fitted_model_is_stable(seed, d, K, objective):
+def test_fitted_model_is_stable(seed, d, K, objective, lyapunov, max_rate):
     X, V = _random_demos(seed, d)
-    m = SEDS(n_components=K, objective=objective, max_iter=60, random_state=seed).fit(X, V)
-    _check_constraints(m)
+    m = SEDS(n_components=K, objective=objective, lyapunov=lyapunov, max_rate=max_rate, max_iter=60,
+             random_state=seed).fit(X, V)  # fmt: skip
+    _check_constraints(m, X, V)
+    P = m.lyapunov_
+    if lyapunov == "identity" or d == 1:
+        np.testing.assert_array_equal(P, np.eye(d))
     rng = np.random.default_rng(seed + 1)
     scale = np.abs(X).max()
-    # Lyapunov: V(x) = |x|^2, dV/dt = 2 x . f(x) < 0 away from the origin, everywhere sampled
-    P = rng.uniform(-3, 3, size=(500, d)) * scale
-    assert np.all(np.sum(P * m.velocity(P), axis=1) < 0)
-    # rollouts from random starts in a box reach the target: with lam the smallest
-    # contraction rate min_k -max eig((A_k + A_k^T) / 2), |x(t)| <= |x0| exp(-lam t).
+    # Lyapunov: V(x) = x^T P x, dV/dt = 2 x^T P f(x) < 0 away from the origin, everywhere sampled
+    Z = rng.uniform(-3, 3, size=(500, d)) * scale
+    assert np.all(np.sum((Z @ P) * m.velocity(Z), axis=1) < 0)
+    # rollouts from random starts in a box reach the target: with T = P^1/2 and lam the smallest
+    # contraction rate min_k -max eig(sym(T A_k T^-1)), |T x(t)| <= |T x0| exp(-lam t).
     # (An error-controlled integrator: fitted to random data, the gating can be sharp.)
-    lam = min(-np.max(np.linalg.eigvalsh(0.5 * (A + A.T))) for A in m.A_)
+    T = _sqrtm(P)
+    Ti = np.linalg.inv(T)
+    lam = min(-np.max(np.linalg.eigvalsh(0.5 * (T @ A @ Ti + (T @ A @ Ti).T))) for A in m.A_)
     assert lam > 0
     x0 = rng.uniform(-1, 1, size=(6, d)) * scale
-    T = min(np.log(1e3) / lam, 200.0 / np.max(np.abs(m.A_)))
+    t_end = min(np.log(1e3) / lam, 200.0 / np.max(np.abs(m.A_)))
     sol = solve_ivp(
-        lambda t, y, f=m.velocity_function(): f(y.reshape(-1, d)).ravel(), (0, T), x0.ravel(), rtol=1e-7,
+        lambda t, y, f=m.velocity_function(): f(y.reshape(-1, d)).ravel(), (0, t_end), x0.ravel(), rtol=1e-7,
         atol=1e-10 * scale,
     )
     assert sol.success
-    norms = np.linalg.norm(sol.y.T.reshape(len(sol.t), -1, d), axis=2)
-    assert np.all(np.diff(norms, axis=0) <= 1e-6 * norms[:-1] + 1e-9 * scale)  # |x| never increases
-    assert np.all(norms[-1] <= norms[0] * np.exp(-lam * T) * 1.001 + 1e-8 * scale)
+    norms = np.linalg.norm(sol.y.T.reshape(len(sol.t), -1, d) @ T, axis=2)
+    assert np.all(np.diff(norms, axis=0) <= 1e-6 * norms[:-1] + 1e-9 * scale)  # |T x| never increases
+    assert np.all(norms[-1] <= norms[0] * np.exp(-lam * t_end) * 1.001 + 1e-8 * scale)
 
 
 @settings(max_examples=5, deadline=None)
-@given(seed=st.integers(0, 10_000), objective=st.sampled_from(["likelihood", "mse"]))
-def test_fit_is_deterministic_for_a_seed(seed, objective):
+@given(seed=st.integers(0, 10_000), objective=st.sampled_from(["likelihood", "mse", "mixed"]),
+       lyapunov=st.sampled_from(["identity", "data"]))  # fmt: skip
+def test_fit_is_deterministic_for_a_seed(seed, objective, lyapunov):
     X, V = _random_demos(seed, 2, n=60)
-    kw = dict(n_components=2, objective=objective, max_iter=40, random_state=seed)
+    kw = dict(n_components=2, objective=objective, lyapunov=lyapunov, max_iter=40, random_state=seed)
     a, b = SEDS(**kw).fit(X, V), SEDS(**kw).fit(X, V)
-    for attr in ("priors_", "means_", "covariances_", "A_", "conditional_covariances_"):
+    for attr in ("priors_", "means_", "covariances_", "A_", "conditional_covariances_", "lyapunov_"):
         np.testing.assert_array_equal(getattr(a, attr), getattr(b, attr))
     for attr in ("loglik_", "mse_", "bic_", "n_iter_", "converged_"):
         assert getattr(a, attr) == getattr(b, attr)
@@ -124,7 +160,7 @@ def test_fit_is_deterministic_for_a_seed(seed, objective):
 def test_fits_1d_reaching(objective, K, min_r2):
     X, V = reaching_1d(x0_range=(0.45, 0.5), T_range=(1.0, 1.1))
     m = SEDS(K, objective=objective, random_state=0).fit(X, V)
-    _check_constraints(m)
+    _check_constraints(m, X, V)
     assert m.score(X, V) > min_r2
     traj = rollout(m, X[0], 0.01, tol=1e-3, max_steps=20_000)
     assert np.linalg.norm(traj[-1]) < 1e-3
@@ -159,10 +195,62 @@ def test_n_init_keeps_the_best_start():
     X, V = spiral(2, seed=3)
     one = SEDS(3, objective="mse", max_iter=80, random_state=0).fit(X, V)
     three = SEDS(3, objective="mse", max_iter=80, n_init=3, random_state=0).fit(X, V)
-    _check_constraints(three)
+    _check_constraints(three, X, V)
     assert three.mse_ <= one.mse_ * (1 + 1e-9)  # the first start is the n_init=1 fit
     with pytest.raises(ValueError, match="n_init"):
         SEDS(n_init=0).fit(X, V)
+
+
+def _non_normal_demos(seed: int = 0):
+    """Demonstrations of xdot = A x with A Hurwitz but A + A^T indefinite: |x| grows at first, x^T P x does not."""
+    A = np.array([[-1.0, 6.0], [0.0, -1.5]])
+    rng = np.random.default_rng(seed)
+    xs, vs = [], []
+    for _ in range(4):
+        x = rng.uniform(-1, 1, size=2) * 10
+        for _ in range(150):
+            xs.append(x.copy())
+            vs.append(A @ x)
+            x = x + 0.02 * (A @ x)
+    return np.array(xs), np.array(vs), A
+
+
+def test_lyapunov_from_data_finds_a_certificate_the_identity_misses():
+    X, V, A = _non_normal_demos()
+    assert lyapunov_violation(np.eye(2), X, V) > 0.05  # many samples move away from the origin
+    P = lyapunov_from_data(X, V, max_cond=1e3)
+    np.testing.assert_allclose(P, P.T)
+    lam = np.linalg.eigvalsh(P)
+    assert lam.min() > 0 and np.prod(lam) == pytest.approx(1.0) and lam.max() / lam.min() <= 1e3 * (1 + 1e-9)
+    assert lyapunov_violation(P, X, V) < 1e-3
+    # the cap binds: an eigenvalue ratio of at most 2 cannot certify this system
+    P2 = lyapunov_from_data(X, V, max_cond=2.0)
+    lam2 = np.linalg.eigvalsh(P2)
+    assert lam2.max() / lam2.min() <= 2.0 * (1 + 1e-9)
+    assert lyapunov_violation(P2, X, V) > lyapunov_violation(P, X, V)
+    # the penalty shrinks P towards I; d = 1 gives [[1]]
+    P3 = lyapunov_from_data(X, V, max_cond=1e3, penalty=1.0)
+    assert np.sum(np.log(np.linalg.eigvalsh(P3)) ** 2) < np.sum(np.log(lam) ** 2)
+    np.testing.assert_array_equal(lyapunov_from_data(X[:, :1], V[:, :1]), np.eye(1))
+    # contraction loses nothing; pure expansion loses all the velocity energy
+    assert lyapunov_violation(np.eye(2), X, -X) == 0.0
+    assert lyapunov_violation(np.eye(2), X, X) == pytest.approx(1.0)
+
+
+def test_lyapunov_data_fits_what_the_identity_cannot():
+    X, V, _ = _non_normal_demos()
+    ident = SEDS(3, random_state=0, reg=1e-2).fit(X, V)
+    learned = SEDS(3, random_state=0, reg=1e-2, lyapunov="data", lyapunov_max_cond=1e3).fit(X, V)
+    _check_constraints(ident, X, V)
+    _check_constraints(learned, X, V)
+    assert not np.allclose(learned.lyapunov_, np.eye(2))
+    # with |x|^2 as the certificate, f can follow none of the samples that move away from the origin
+    assert learned.mse_ < 0.5 * ident.mse_
+    rep = learned.constraint_report()
+    assert rep["max_eig_sym_A"] < 0 and rep["min_eig_cov"] > 0
+    # A_k + A_k^T alone need not be negative definite any more; A_k^T P + P A_k is
+    P = learned.lyapunov_
+    assert all(np.max(np.linalg.eigvalsh(Ak.T @ P + P @ Ak)) < 0 for Ak in learned.A_)
 
 
 # --------------------------------------------------------------------------- estimator API
@@ -171,7 +259,8 @@ def test_n_init_keeps_the_best_start():
 def test_params_and_errors():
     m = SEDS(n_components=4, objective="mse", max_iter=7, tol=1e-5, reg=1e-3, random_state=3)
     assert m.get_params() == dict(
-        n_components=4, objective="mse", max_iter=7, tol=1e-5, reg=1e-3, eps=1e-3, init="gmm", n_init=1, random_state=3
+        n_components=4, objective="mse", max_iter=7, tol=1e-5, reg=1e-3, eps=1e-3, init="gmm", n_init=1, random_state=3,
+        likelihood_weight=0.1, lyapunov="identity", lyapunov_max_cond=100.0, lyapunov_penalty=0.0, max_rate=100.0,
     )
     assert clone(m).set_params(n_components=2).n_components == 2
     with pytest.raises(NotFittedError):
@@ -179,6 +268,14 @@ def test_params_and_errors():
     X, V = reaching_1d()
     with pytest.raises(ValueError, match="objective"):
         SEDS(objective="bogus").fit(X, V)
+    with pytest.raises(ValueError, match="lyapunov must"):
+        SEDS(lyapunov="bogus").fit(X, V)
+    with pytest.raises(ValueError, match="lyapunov_max_cond"):
+        SEDS(lyapunov_max_cond=0.5).fit(X, V)
+    with pytest.raises(ValueError, match="lyapunov_penalty"):
+        SEDS(lyapunov_penalty=-1.0).fit(X, V)
+    with pytest.raises(ValueError, match="likelihood_weight"):
+        SEDS(objective="mixed", likelihood_weight=-1.0).fit(X, V)
     with pytest.raises(ValueError, match="columns"):
         SEDS(1).fit(np.hstack([X, X]), V)
     m = SEDS(2, max_iter=20, random_state=0).fit(X, V)
