@@ -52,6 +52,44 @@ def _controller(d: dict[str, Any]) -> list[Row]:
     ]
 
 
+def _ingest(d: dict[str, Any]) -> list[Row]:
+    return [
+        ("`ingest`", f"read and validate one Motive CSV of {d['file_mb']:.0f} MB ({d['frames']} frames, "
+         f"{d['columns']} columns), median of {d['repeats']}",
+         f"{d['read_trial_s']:.2f} s ({d['read_trial_mb_per_s']:.0f} MB/s)",
+         f"{d['ratio']:.2f}x `polars.read_csv` of the same file ({d['polars_read_csv_s']:.2f} s)"),
+    ]
+
+
+def _classifier(d: dict[str, Any]) -> list[Row]:
+    ref = d["reference"]
+    rows = []
+    for key, label in (("paper_eq3", "paper Eq. 3"), ("sequential_llr", "sequential LLR")):
+        c = d[key]
+        rows.append((
+            "`classifier`" if not rows else "",
+            f"{label}: one streaming step; a batch of {d['setup']['n_trials']} trials x {d['setup']['T']} steps",
+            f"step median {_us(c['step_median_us'])}, p99 {_us(c['step_p99_us'])}; batch "
+            f"{c['batch_trial_steps_per_s'] / 1e6:.1f} M trial-steps/s",
+            f"{c['step_over_predict_call']:.2f}x one `model.predict` of a point ({_us(ref['model_predict_1pt_us'])})",
+        ))
+    return rows
+
+
+def _lasa(d: dict[str, Any]) -> list[Row]:
+    a, b, ref = d["aggregate"], d["baseline"]["aggregate"], d["reference"]
+    n = len({r["shape"] for r in d["rows"]})
+    return [
+        ("`lasa`", f"SEDS on {n} LASA shapes (demos 1-4 train, 5-7 test), default settings; "
+         f"fit of all shapes, {d['config']['n_jobs']} processes",
+         f"test RMSE {a['test_rmse']['mean']:.2f} mm/s, test edot {a['test_edot']['mean']:.3f}; "
+         f"fit {d['fit_wall_s']:.1f} s ({d['fit_cpu_s']:.0f} CPU s)",
+         f"previous defaults: RMSE {b['test_rmse']['mean']:.2f}, edot {b['test_edot']['mean']:.3f}, fit "
+         f"{d['baseline']['fit_wall_s']:.1f} s; original SEDS (published): RMSE {ref['test_rmse'][0]:.2f}, "
+         f"edot {ref['test_edot'][0]:.3f}"),
+    ]
+
+
 def _replay(d: dict[str, Any]) -> list[Row]:
     m, r, b = d["median_per_trial_s"], d["ratio_to_physics_of_same_task"], d["ratio_to_bare_mj_step"]
     sh = d["share_of_trial"]
@@ -80,6 +118,9 @@ def _workflow(d: dict[str, Any]) -> list[Row]:
 
 
 _BENCHES: dict[str, Callable[[dict[str, Any]], list[Row]]] = {
+    "ingest": _ingest,
+    "classifier": _classifier,
+    "lasa": _lasa,
     "controller": _controller,
     "replay": _replay,
     "workflow": _workflow,

@@ -77,7 +77,7 @@ def run(repo: Path | None = None, scales: tuple[int, ...] = (1, 4), cores: int =
     """Clean-run and no-op wall time [s] per cohort scale, with the per-rule split (see the module doc);
     ``keep``: a folder to move each scale's results folder into (``<keep>/x<k>``), e.g. to compare outputs."""
     repo = Path(repo or Path.cwd()).resolve()
-    if not (repo / "Snakefile").is_file():
+    if not (repo / "workflow" / "Snakefile").is_file():
         raise CarefulnessError(f"{repo}: no Snakefile here; run the workflow bench from the repository")
     out: dict[str, Any] = {"what": "wall time of the workflow from an empty results folder and of a no-op rerun, "
                                    "per cohort scale (every participant k times), with the per-rule job time",
