@@ -303,7 +303,9 @@ def trial_checks(image: np.ndarray) -> dict[str, bool]:
     belief = region(image, *BELIEF_PLOT)
     return {
         "person 3D: the path in leader colours": path_pixels > 300,
-        "robot 3D: the robot": grey > 5000 and robot_grey(person) < 500,
+        # the robot is not in the person's view: the grey there is at most the path's not-yet-decided start,
+        # whose size depends on how the view frames the path (about 100 to 700 pixels), far below a robot's
+        "robot 3D: the robot": grey > 5000 and robot_grey(person) < 2000,
         "x plot: a dark series": count(region(image, *X_PLOT), (60, 60, 60), 30) > 150,
         "xdot plot: measured and both models": all(
             count(region(image, *XDOT_PLOT), c, 45) > 60 for c in (COLORS["careful"], COLORS["not_careful"])),
