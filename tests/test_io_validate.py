@@ -21,13 +21,13 @@ from carefulness.errors import LogFormatError
 from carefulness.io import read_trial
 from carefulness.io.layout import identity_from_path
 from carefulness.io.validate import Plausibility, Samples, check_plausible, motion_over_baseline, sustained_excess
-from carefulness.pipeline.ingest import reader_limits
+from carefulness.pipeline.ingest import plausibility_limits, reader_limits
 from carefulness.trial import TrialId
 
 REPO = Path(__file__).resolve().parents[1]
 LOGS = REPO / "logs"
 CFG = yaml.safe_load((REPO / "workflow" / "config.yaml").read_text(encoding="utf-8"))
-LIMITS = Plausibility.from_config(CFG)
+LIMITS = plausibility_limits(CFG)
 FIXTURE = REPO / "tests" / "fixtures" / "motive" / "take_format_1.21_meters.csv"
 HINT_UNIT = "is the file in a length unit or at a frame rate it does not state?"
 

@@ -146,7 +146,7 @@ def read_trial(
             samples; the paper's recordings) or ``capture`` (capture frames).
         plausibility: the limits of what a human arm in a capture volume can
             do (positions, speed, acceleration; the config's ``ingest``
-            section, ``Plausibility.from_config``); None skips that check.
+            section, ``carefulness.pipeline.ingest.plausibility_limits``); None skips that check.
         ros_topic: ROS 2 bags: the PoseStamped / TransformStamped topic to
             read (the task's ``ros_topic``); None reads the ``/tf`` child frame ``body``.
 

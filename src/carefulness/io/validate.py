@@ -21,7 +21,6 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -190,18 +189,6 @@ class Plausibility:
     baseline_s: float
     window_s: float
 
-    @classmethod
-    def from_config(cls, cfg: dict[str, Any]) -> Plausibility:
-        """The limits from the config's ``ingest`` section."""
-        from carefulness.config import get
-
-        return cls(
-            max_abs_position_m=float(get(cfg, "ingest.max_abs_position_m")),
-            max_speed_m_s=float(get(cfg, "ingest.max_speed_m_s")),
-            max_accel_m_s2=float(get(cfg, "ingest.max_accel_m_s2")),
-            baseline_s=float(get(cfg, "ingest.plausibility_baseline_s")),
-            window_s=float(get(cfg, "ingest.plausibility_window_s")),
-        )
 
 
 @dataclass(frozen=True)

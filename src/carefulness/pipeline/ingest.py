@@ -13,7 +13,18 @@ from carefulness.io.layout import discover_trials, identity_from_path, read_part
 from carefulness.io.validate import Plausibility
 from carefulness.pipeline.manifest import ManifestRow, reject, write_manifest
 
-__all__ = ["ingest_participant", "participant_row", "reader_limits"]
+__all__ = ["ingest_participant", "participant_row", "plausibility_limits", "reader_limits"]
+
+
+def plausibility_limits(cfg: dict[str, Any]) -> Plausibility:
+    """The limits of what a human arm in a capture volume does, from the config's ``ingest`` section."""
+    return Plausibility(
+        max_abs_position_m=float(get(cfg, "ingest.max_abs_position_m")),
+        max_speed_m_s=float(get(cfg, "ingest.max_speed_m_s")),
+        max_accel_m_s2=float(get(cfg, "ingest.max_accel_m_s2")),
+        baseline_s=float(get(cfg, "ingest.plausibility_baseline_s")),
+        window_s=float(get(cfg, "ingest.plausibility_window_s")),
+    )
 
 
 def reader_limits(cfg: dict[str, Any]) -> dict[str, Any]:
@@ -23,7 +34,7 @@ def reader_limits(cfg: dict[str, Any]) -> dict[str, Any]:
         "min_samples": int(get(cfg, "ingest.min_samples")),
         "max_file_mb": float(get(cfg, "ingest.max_file_mb")),
         "legacy_frame_column": str(get(cfg, "ingest.legacy_frame_column")),
-        "plausibility": Plausibility.from_config(cfg),
+        "plausibility": plausibility_limits(cfg),
     }
 
 
