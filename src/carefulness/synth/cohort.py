@@ -207,7 +207,7 @@ _HARD = {"one-row": "reject-single-row", "16-rows": "reject-too-short", "truncat
 
 
 @dataclass(frozen=True)
-class FileSpec:
+class FileSpec(writers.FileLayout):
     """The plan of one file: whose trial, its format and unit, its cut, what makes it a reject."""
 
     participant: str
@@ -220,21 +220,6 @@ class FileSpec:
     cut: Cut = Cut()
     reject: str = ""  # REJECT_KINDS, or ""
     strata: tuple[float, float, float] | None = None  # z-scores of speed, duration, recording length
-
-    @property
-    def key(self) -> str:
-        return f"{self.participant}/{self.object}/{self.condition}/{self.trial}"
-
-    @property
-    def relpath(self) -> str:
-        d = f"{self.participant}/{self.object}/{self.condition}"
-        if self.fmt.startswith("legacy"):
-            return f"{d}/{self.trial}_right.csv"
-        return f"{d}/{self.trial}.{'c3d' if self.fmt == 'c3d' else 'csv'}"
-
-    @property
-    def body(self) -> str:
-        return "wrist" if self.task == "handover" else "cup"
 
     @property
     def hard(self) -> tuple[str, ...]:

@@ -209,7 +209,7 @@ EXPECTED_REJECTS: dict[str, str] = {
 
 
 @dataclass(frozen=True)
-class FileSpec:
+class FileSpec(writers.FileLayout):
     """The plan of one file: whose trial, its format and unit, its hard cases."""
 
     participant: str
@@ -220,21 +220,6 @@ class FileSpec:
     fmt: str  # motive-1.23 | motive-1.21 | legacy-t | legacy-frame | c3d
     unit: str  # m | mm
     hard: tuple[str, ...]
-
-    @property
-    def key(self) -> str:
-        return f"{self.participant}/{self.object}/{self.condition}/{self.trial}"
-
-    @property
-    def relpath(self) -> str:
-        d = f"{self.participant}/{self.object}/{self.condition}"
-        if self.fmt.startswith("legacy"):
-            return f"{d}/{self.trial}_right.csv"
-        return f"{d}/{self.trial}.{'c3d' if self.fmt == 'c3d' else 'csv'}"
-
-    @property
-    def body(self) -> str:
-        return "wrist" if self.task == "handover" else "cup"
 
 
 @dataclass

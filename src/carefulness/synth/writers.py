@@ -30,6 +30,37 @@ _MARKERS_LOCAL = {"wrist": np.array([[0.03, 0.0, 0.01], [-0.02, 0.025, 0.0], [-0
                   "table": np.array([[0.4, 0.3, 0.0], [-0.4, 0.3, 0.0], [0.0, -0.3, 0.0]])}
 
 
+class FileLayout:
+    """Where a planned file goes in the ``logs/`` layout, and the body it tracks.
+
+    The base of each profile's ``FileSpec``, which has the ``participant``,
+    ``object``, ``condition``, ``trial``, ``task`` and ``fmt`` fields.
+    """
+
+    # the fields a FileSpec has (annotations only: this base is no dataclass, so they are not its fields)
+    participant: str
+    object: str
+    condition: str
+    trial: int
+    task: str
+    fmt: str
+
+    @property
+    def key(self) -> str:
+        return f"{self.participant}/{self.object}/{self.condition}/{self.trial}"
+
+    @property
+    def relpath(self) -> str:
+        d = f"{self.participant}/{self.object}/{self.condition}"
+        if self.fmt.startswith("legacy"):
+            return f"{d}/{self.trial}_right.csv"
+        return f"{d}/{self.trial}.{'c3d' if self.fmt == 'c3d' else 'csv'}"
+
+    @property
+    def body(self) -> str:
+        return "wrist" if self.task == "handover" else "cup"
+
+
 @dataclass(frozen=True)
 class MotiveTake:
     """What one Motive CSV export holds besides the motion."""
