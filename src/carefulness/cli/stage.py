@@ -95,7 +95,7 @@ def fold_data(
     object: Annotated[Optional[list[str]], typer.Option("--object", help="A training object (repeat; default: every object).")] = None,
 ) -> None:
     """The fold's training trials: its participants' labelled trials, offline steps and causal streams."""
-    from carefulness.pipeline.models import fold_data as run
+    from carefulness.pipeline.folds import fold_data as run
     from carefulness.split import Fold
 
     spec = Fold(fold, tuple(participant or ()), tuple(object) if object else None, None)
