@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from _synth import check_participants_tsv
 from carefulness import synth
 from carefulness.errors import LogFormatError
 from carefulness.io import identity_from_path, read_trial
@@ -84,14 +85,7 @@ def test_cohort_counts(fresh: tuple[Path, list[Path]]) -> None:
 
 
 def test_participants_tsv(fresh: tuple[Path, list[Path]]) -> None:
-    out, _ = fresh
-    with open(out / "participants.tsv", encoding="utf-8", newline="") as f:
-        rows = list(csv.DictReader(f, delimiter="\t"))
-    assert list(rows[0]) == ["participant", "task", "synthetic", "notes"]
-    assert [r["participant"] for r in rows] == [f"p{i:02d}" for i in range(1, 11)]
-    assert {r["participant"]: r["task"] for r in rows} == {
-        **{f"p{i:02d}": "handover" for i in range(1, 7)}, **{f"p{i:02d}": "pick-place" for i in range(7, 11)}}
-    assert all(r["synthetic"] == "yes" and "SYNTHETIC virtual participant" in r["notes"] for r in rows)
+    check_participants_tsv(fresh[0])
 
 
 def test_sizes(fresh: tuple[Path, list[Path]]) -> None:

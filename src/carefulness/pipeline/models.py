@@ -37,7 +37,6 @@ from carefulness.ds import SEDS
 from carefulness.io import atomic
 from carefulness.io.modelfile import save_model, save_untrained
 from carefulness.io.tables import read_parquet, write_csv
-from carefulness.pipeline.folds import fold_data, missing_labels, untrainable
 from carefulness.pipeline.classify import (
     ClassifierOutput,
     Hyperparameters,
@@ -47,6 +46,7 @@ from carefulness.pipeline.classify import (
     output_of,
     run_classifiers,
 )
+from carefulness.pipeline.folds import fold_data, missing_labels, untrainable
 from carefulness.progress import progress
 from carefulness.schema import STREAM, TRIAL_KEY, TRIALS, names
 from carefulness.split import Fold

@@ -20,6 +20,7 @@ offline mode (the labelled hindsight analysis), every classifier of
 
 from __future__ import annotations
 
+import functools
 import json
 from collections.abc import Sequence
 from pathlib import Path
@@ -61,10 +62,12 @@ class FoldFiles:
         self.folder = Path(folder)
         self.name = self.folder.name
 
-    @property
+    @functools.cached_property
     def models(self) -> list[Any]:
+        """The fold's models (LABELS order), read once."""
         return [load_model(self.folder / "models" / f"{label}.json") for label in LABELS]
 
+    @functools.cached_property
     def _selection(self) -> dict[str, Any]:
         path = self.folder / "selection.json"
         if not path.is_file():
@@ -80,12 +83,12 @@ class FoldFiles:
     @property
     def untrained(self) -> str | None:
         """Why the fit stage could not train this fold (its ``selection.json`` says so), or None."""
-        why = self._selection().get("untrained")
+        why = self._selection.get("untrained")
         return None if why is None else str(why)
 
     @property
     def hyperparameters(self) -> Hyperparameters:
-        return Hyperparameters.from_dict(self._selection())
+        return Hyperparameters.from_dict(self._selection)
 
     def training(self, mode: str) -> list[TrialInput]:
         if mode == "causal":
