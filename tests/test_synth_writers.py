@@ -14,7 +14,7 @@ from carefulness.synth import cohort, writers
 from carefulness.synth.motion import trial_rng
 
 ROOT = Path(__file__).resolve().parents[1]
-# A real Motive 1.21 export (licence beside it), copied into the project: tests never read ../shared/.
+# A real Motive 1.21 export (licence beside it), copied into the project, which a fresh clone has.
 FIXTURE = ROOT / "tests" / "fixtures" / "motive" / "take_format_1.21_meters.csv"
 
 
