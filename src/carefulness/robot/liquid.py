@@ -24,8 +24,11 @@ is calibrated against water's *quasi-static* spill:
   motion, a brief excess moves a sphere only part way, and an upright,
   gently moved cup never spills.
 - The spheres touch only their own cone and, once spilled, the table, the
-  shelf and the floor (collision bit 2 and one bit per sphere, 4 .. 2^30):
-  never each other (no jamming, few contacts), the cup's walls or the robot.
+  shelf and the floor: never each other (no jamming, few contacts), the
+  cup's walls or the robot. These are MuJoCo's explicit contact pairs
+  (``<pair>``, with the spheres' contact settings), and neither the spheres
+  nor the cones take part in the dynamic collision detection, whose
+  broad phase then never sees them.
   The water's mass (less the spheres') is a non-colliding cylinder at its
   true centre of mass.
 
@@ -37,9 +40,8 @@ and its duration imply; it measures how far and how long a motion exceeded
 water's spill angle, not litres lost.
 
 The fill level per condition: ``fill_fraction`` of the cup's inner height
-(``empty`` -> no spheres, ``full`` -> 0.9). The cup has 20 * 13 sphere-only
-geoms, so the liquid switches MuJoCo's collision midphase off (a pure
-pruning step, the same contacts, much cheaper here).
+(``empty`` -> no spheres, ``full`` -> 0.9). Each cone is a body of its own,
+fixed in the cup (no joint: the cup's rigid body, the same dynamics).
 
 SI units; the cup frame is the cup body's frame (z up from the underside of
 its base).
@@ -69,11 +71,11 @@ __all__ = [
 ]
 
 LIQUID_PREFIX = "liquid"
-#: Collision bit of the liquid (the robot and the gripper use bit 1 only).
-LIQUID_BIT = 2
 WATER_DENSITY = 1000.0  # kg/m^3
-#: Collision bits 4 .. 2^30 carry one sphere and its cone each.
-MAX_SPHERES = 29
+#: Each sphere adds 3 degrees of freedom and ``n_facets + 4`` contact pairs to every step.
+MAX_SPHERES = 64
+#: What a spilled sphere lands on.
+_LANDING_GEOMS = ("floor", "table", "shelf")
 
 
 @dataclass(frozen=True)
@@ -161,37 +163,31 @@ def add_liquid(
     ``params.count()`` free spheres ``liquid0``, ``liquid1``, ... in the world. Returns the
     sphere body names.
 
-    Also gives the floor, the table and the shelf collision bit 2 so spilled
-    spheres land on them; a sphere touches nothing else but its own cone (no
-    other sphere, no cup wall, nothing of the robot).
+    A sphere touches its own cone and, spilled, the floor, the table and the
+    shelf (explicit contact pairs, with the sphere's contact settings), and
+    nothing else: no other sphere, no cup wall, nothing of the robot.
     """
     p = params or LiquidParams()
     n = p.count(cup)
     cup_body = spec.body(cup_body_name)
     if cup_body is None:
         raise RobotModelError(f"the spec has no body {cup_body_name!r} to pour the liquid into")
-    both = 1 | LIQUID_BIT
-    for g in spec.geoms:
-        if g.name in ("floor", "table", "shelf"):
-            g.contype, g.conaffinity = both, both
+    missing = [name for name in _LANDING_GEOMS if spec.geom(name) is None]
+    if missing:
+        raise RobotModelError(f"the spec has no geom {missing[0]!r} for spilled liquid to land on")
     if n == 0:
         return []
-    # The cup body now has hundreds of geoms, of which a sphere may touch only its own cone's: the
-    # contype / conaffinity filter rejects the others at once, whereas the midphase (a bounding
-    # volume tree per body pair) costs about 10 us per sphere and step. A pure pruning step:
-    # switching it off finds the same contacts.
-    spec.option.disableflags |= mujoco.mjtDisableBit.mjDSBL_MIDPHASE
     R = cup.inner_radius
     t = 0.002  # plate thickness
     nf = p.n_facets
     half_w = R * math.tan(math.pi / nf) + 0.001
     for i, slope in enumerate(p.slopes(cup)):
-        bit = 1 << (2 + i)  # bits 4, 8, ...: sphere i and its cone only
         flat, z_flat = _cone(float(slope), p, cup)
         rgba = [0.2, 0.45, 0.9, 0.15]
-        cup_body.add_geom(
+        cone = cup_body.add_body(name=f"cup_cone{i}")  # no joint: fixed in the cup, part of its rigid body
+        cone.add_geom(
             name=f"cup_cone{i}_flat", type=mujoco.mjtGeom.mjGEOM_BOX, size=[flat + 0.0005, flat + 0.0005, t / 2],
-            pos=[0, 0, z_flat - t / 2], mass=0.0, contype=bit, conaffinity=bit, rgba=rgba, group=3,
+            pos=[0, 0, z_flat - t / 2], mass=0.0, contype=0, conaffinity=0, rgba=rgba, group=3,
         )
         run = R - flat
         half_l = 0.5 * run / math.cos(slope) + 0.0005
@@ -205,9 +201,9 @@ def add_liquid(
             mujoco.mju_mulQuat(q, qz, qy)
             normal = np.array([-math.sin(slope) * math.cos(a), -math.sin(slope) * math.sin(a), math.cos(slope)])
             centre = np.array([rho_mid * math.cos(a), rho_mid * math.sin(a), z_mid]) - normal * t / 2
-            cup_body.add_geom(
+            cone.add_geom(
                 name=f"cup_cone{i}_{k}", type=mujoco.mjtGeom.mjGEOM_BOX, size=[half_l, half_w, t / 2],
-                pos=list(centre), quat=list(q), mass=0.0, contype=bit, conaffinity=bit, rgba=rgba, group=3,
+                pos=list(centre), quat=list(q), mass=0.0, contype=0, conaffinity=0, rgba=rgba, group=3,
             )
     # The water: a non-colliding cylinder holding its mass (less the spheres') at its true centre
     # of mass.
@@ -235,12 +231,17 @@ def add_liquid(
             density=p.density,
             condim=1,
             priority=2,  # the spheres' contact settings win over the table's
-            contype=LIQUID_BIT | (1 << (2 + i)),
+            contype=0,
             conaffinity=0,
             solref=list(p.solref),
             solimp=list(p.solimp),
             rgba=[0.2, 0.5, 0.95, 1.0],
         )
+        # Contact only through these pairs (contype = conaffinity = 0 on both sides): the sphere's own cone,
+        # and where a spilled sphere lands.
+        for other in [f"cup_cone{i}_flat", *(f"cup_cone{i}_{k}" for k in range(nf)), *_LANDING_GEOMS]:
+            spec.add_pair(geomname1=f"{name}_geom", geomname2=other, condim=1, solref=list(p.solref),
+                          solimp=list(p.solimp))
         names.append(name)
     return names
 
