@@ -5,7 +5,7 @@ import pytest
 from proxsuite import proxqp
 
 from _robot_sim import make_sim
-from carefulness.robot.qp.controller import ACTIVE_SET, UNCONSTRAINED, QPController, TaskTarget
+from carefulness.robot.qp.controller import BOX_QP, UNCONSTRAINED, QPController, TaskTarget
 from carefulness.robot.qp.limits import acceleration_bounds
 from carefulness.robot.qp.tasks import task_acceleration, torque_hessian
 from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
@@ -133,7 +133,7 @@ def test_the_7_variable_qp_is_the_papers_qp(sim, mode):
         hold = mode.hold_orientation or target.orientation_required
         ref = _paper_qp(QPController(dyn, mode, q_posture=q + 0.1), q, qd, target, hold)
         for first in (True, False):
-            ctrl = QPController(dyn, mode, q_posture=q + 0.1, unconstrained_first=first, eps_abs=1e-9)
+            ctrl = QPController(dyn, mode, q_posture=q + 0.1, box_first=first, eps_abs=1e-9)
             for _ in range(2):  # the second step starts from the first one's active set
                 out = ctrl.step(q, qd, target)
                 assert not out.fallback
@@ -141,29 +141,36 @@ def test_the_7_variable_qp_is_the_papers_qp(sim, mode):
                 np.testing.assert_allclose(out.qdd, ref[:7], atol=1e-5 * max(1.0, np.abs(ref[:7]).max()))
                 np.testing.assert_allclose(out.tau, np.clip(ref[7:], -dyn.tau_max, dyn.tau_max), atol=1e-4)
                 assert np.all(np.abs(out.tau) <= dyn.tau_max)
-    assert seen == {UNCONSTRAINED, ACTIVE_SET, "PROXQP_SOLVED"}  # every path was exercised
+    assert seen == {UNCONSTRAINED, BOX_QP, "PROXQP_SOLVED"}  # every path was exercised
 
 
-def test_unconstrained_steps_skip_proxsuite_and_active_bounds_use_it(sim):
+def test_box_qp_steps_skip_proxsuite_and_torque_bounds_use_it(sim):
     q = np.array([0.2, 0.4, -0.2, -1.2, 0.3, 0.8, 0.1])  # mid-range, at rest, holding its pose: no bound active
     sim.scene.reset(sim.data, q)
     pos, rot = sim.tool()
+    hold = TaskTarget(pos=pos, rot=rot)
     ctrl = QPController(sim.dyn, CAREFUL, q_posture=q)
-    out = ctrl.step(q, np.zeros(7), TaskTarget(pos=pos, rot=rot))
+    out = ctrl.step(q, np.zeros(7), hold)
     assert out.status == UNCONSTRAINED and out.iterations == 0
-    assert (ctrl.n_unconstrained, ctrl.n_proxsuite, ctrl.n_steps) == (1, 0, 1)
-    # joint 1 at twice its speed limit: the bound that brakes it is active, ProxSuite solves the step ...
+    assert (ctrl.n_unconstrained, ctrl.n_box_qp, ctrl.n_proxsuite, ctrl.n_steps) == (1, 0, 0, 1)
+    # joint 1 just beyond its speed limit: the bound that brakes it is active, the box QP solves the step
+    # (its torques are far inside the limits), exactly on the bound and equal to ProxSuite's solution
     fast = np.zeros(7)
-    fast[0] = 2.0 * sim.dyn.qd_max[0]
-    out = ctrl.step(q, fast, TaskTarget(pos=pos, rot=rot))
-    assert out.status == "PROXQP_SOLVED" and ctrl.n_proxsuite == 1
-    assert out.qdd[0] <= (ctrl.qd_max[0] - fast[0]) / ctrl.vel_horizon + 1e-6
-    # ... and the next step starts from that active set: the same solution, without ProxSuite
-    again = ctrl.step(q, fast, TaskTarget(pos=pos, rot=rot))
-    assert again.status == ACTIVE_SET and (ctrl.n_proxsuite, ctrl.n_active_set, ctrl.n_unconstrained) == (1, 1, 1)
-    np.testing.assert_allclose(again.qdd, out.qdd, atol=1e-4)
-    assert again.qdd[0] == pytest.approx((ctrl.qd_max[0] - fast[0]) / ctrl.vel_horizon)  # exactly on the bound
-    never = QPController(sim.dyn, CAREFUL, q_posture=q, unconstrained_first=False)
-    for _ in range(3):
-        assert never.step(q, np.zeros(7), TaskTarget(pos=pos, rot=rot)).status == "PROXQP_SOLVED"
-    assert never.n_proxsuite == 3 and never.n_unconstrained == 0
+    fast[0] = 1.3 * sim.dyn.qd_max[0]
+    out = ctrl.step(q, fast, hold)
+    assert out.status == BOX_QP and (ctrl.n_box_qp, ctrl.n_proxsuite) == (1, 0)
+    assert out.qdd[0] == pytest.approx((ctrl.qd_max[0] - fast[0]) / ctrl.vel_horizon)
+    never = QPController(sim.dyn, CAREFUL, q_posture=q, box_first=False, eps_abs=1e-10)
+    ref = never.step(q, fast, hold)
+    assert ref.status == "PROXQP_SOLVED" and never.n_proxsuite == 1 and never.n_box_qp == 0
+    np.testing.assert_allclose(out.qdd, ref.qdd, atol=1e-6)
+    np.testing.assert_allclose(out.tau, ref.tau, atol=1e-5)
+    # torque limits below what holding against gravity takes: the box QP's torques violate them, ProxSuite
+    # solves the whole QP and its torques stay within them
+    tau_g = np.abs(QPController(sim.dyn, CAREFUL, q_posture=q).step(q, np.zeros(7), hold).tau)
+    weak = QPController(sim.dyn, CAREFUL, q_posture=q, tau_max=np.maximum(0.5 * tau_g, 0.1))
+    out = weak.step(q, np.zeros(7), hold)
+    assert out.status == "PROXQP_SOLVED" and weak.n_proxsuite == 1 and not out.fallback
+    assert np.all(np.abs(out.tau) <= weak.tau_max + 1e-9)
+    again = weak.step(q, np.zeros(7), hold)  # the box QP is tried again first, and ProxSuite warm-started
+    assert again.status == "PROXQP_SOLVED" and weak.n_proxsuite == 2

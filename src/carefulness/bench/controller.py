@@ -7,7 +7,7 @@ careful and not careful, with a full and an empty cup. Its baseline is the
 physics step it drives are timed one after the other), so the ratio
 ``control_step_over_mj_step`` reads the same on any machine and under load.
 Also: the same runs with every step handed to ProxSuite (the controller's
-``unconstrained_first=False``: what the unconstrained shortcut buys), a stress
+``box_first=False``: what the box-QP shortcut buys), a stress
 run with random step targets that drive joints onto their limits (the old
 bench), the cost of the liquid proxy (``mj_step`` with and without it, in the
 same task), and one Pinocchio ``rnea`` as a second baseline. Times in
@@ -36,7 +36,7 @@ def _stats(x: Any) -> dict[str, float]:
     return {"median_us": float(np.median(a)), "p99_us": float(np.percentile(a, 99))}
 
 
-def _task_runs(unconstrained_first: bool) -> dict[str, Any]:
+def _task_runs(box_first: bool) -> dict[str, Any]:
     """The four pick and places (mode x fill) of the default task; per-step times pooled over them."""
     from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
     from carefulness.robot.pick_place import FILL_LEVELS, simulate_pick_place
@@ -47,7 +47,7 @@ def _task_runs(unconstrained_first: bool) -> dict[str, Any]:
     for mode in (CAREFUL, NOT_CAREFUL):
         for fill in ("full", "empty"):
             r = simulate_pick_place(mode, FILL_LEVELS[fill], DEFAULT_CUP_POS, DEFAULT_PLACE_POS, task_params=TaskParams(),
-                                    with_track=False, unconstrained_first=unconstrained_first)
+                                    with_track=False, box_first=box_first)
             out["runs"].append({
                 "mode": mode.name, "fill": fill, "n_steps": r.n_steps,
                 "control_step": {"median_us": r.control_median_us, "p99_us": r.control_p99_us},
@@ -64,7 +64,7 @@ def _closed_loop_random(n_steps: int, seed: int) -> dict[str, Any]:
     cup on the table); joints end up on their position and speed limits, so most steps need ProxSuite."""
     from carefulness.robot.dynamics import ArmDynamics
     from carefulness.robot.modes import CAREFUL
-    from carefulness.robot.qp.controller import UNCONSTRAINED, QPController, TaskTarget
+    from carefulness.robot.qp.controller import BOX_QP, UNCONSTRAINED, QPController, TaskTarget
     from carefulness.robot.scene import build_scene
 
     with warnings.catch_warnings():
@@ -80,7 +80,7 @@ def _closed_loop_random(n_steps: int, seed: int) -> dict[str, Any]:
     p0 = d.site(scene.tool_site).xpos.copy()
     R0 = d.site(scene.tool_site).xmat.reshape(3, 3).copy()
     targets = [TaskTarget(pos=p0 + rng.uniform(-0.08, 0.08, 3), rot=R0) for _ in range(n_steps // 500 + 1)]
-    total, terms, qp, mj, cpu, unc = (np.zeros(n_steps) for _ in range(6))
+    total, terms, qp, mj, cpu, unc, prox = (np.zeros(n_steps) for _ in range(7))
     perf, thread = time.perf_counter, time.thread_time_ns
     for k in range(n_steps):
         c0 = thread()
@@ -93,6 +93,7 @@ def _closed_loop_random(n_steps: int, seed: int) -> dict[str, Any]:
         t2 = perf()
         total[k], mj[k], cpu[k] = (t1 - t0) * 1e6, (t2 - t1) * 1e6, (c1 - c0) / 1e3
         terms[k], qp[k], unc[k] = out.terms_time_us, out.solve_time_us, out.status == UNCONSTRAINED
+        prox[k] = out.status not in (UNCONSTRAINED, BOX_QP)
     q, v = d.qpos[qa].copy(), d.qvel[va].copy()
     rnea = np.zeros(2000)
     zero = np.zeros(7)
@@ -103,7 +104,7 @@ def _closed_loop_random(n_steps: int, seed: int) -> dict[str, Any]:
     return {
         "n_steps": n_steps, "seed": seed, "control_step": _stats(total), "control_step_cpu": _stats(cpu),
         "pinocchio_terms": _stats(terms), "qp": _stats(qp), "mj_step": _stats(mj),
-        "unconstrained_share": float(unc.mean()), "qp_fallbacks": int(ctrl.n_fallbacks),
+        "unconstrained_share": float(unc.mean()), "proxsuite_share": float(prox.mean()), "qp_fallbacks": int(ctrl.n_fallbacks),
         "control_step_over_mj_step": float(np.median(total) / np.median(mj)),
         "baseline_rnea_us": float(np.median(rnea)),
         "control_step_over_rnea": float(np.median(total) / np.median(rnea)),
@@ -133,11 +134,16 @@ def run(n_steps: int = 5000, seed: int = 0, repeats: int = 3) -> dict[str, Any]:
             runs = r[runs_key]
             ctrl_med = _pool(runs, "control_step", "median_us")
             mj_med = _pool(runs, "mj_step", "median_us", ("empty",))  # the arm, the gripper and the cup, no liquid
+            ctrl_p99 = _pool(runs, "control_step", "p99_us")
+            mj_p99 = _pool(runs, "mj_step", "p99_us", ("empty",))
             per.append({
                 "control_step_median_us": ctrl_med,
-                "control_step_p99_us": _pool(runs, "control_step", "p99_us"),
+                "control_step_p99_us": ctrl_p99,
                 "mj_step_median_us": mj_med,
                 "control_step_over_mj_step": ctrl_med / mj_med,
+                # the tail against the tail of the same loop's mj_step (this machine's jitter hits both)
+                "mj_step_p99_us": mj_p99,
+                "control_step_p99_over_mj_step_p99": ctrl_p99 / mj_p99,
                 "proxsuite_share": float(np.mean([x["qp_proxsuite_share"] for x in runs])),
             })
         return {k: float(np.median([p[k] for p in per])) for k in per[0]} | {
@@ -159,6 +165,7 @@ def run(n_steps: int = 5000, seed: int = 0, repeats: int = 3) -> dict[str, Any]:
             "control_step_p99_us": float(np.median([s["control_step"]["p99_us"] for s in stress])),
             "control_step_over_mj_step": float(np.median([s["control_step_over_mj_step"] for s in stress])),
             "unconstrained_share": float(np.median([s["unconstrained_share"] for s in stress])),
+            "proxsuite_share": float(np.median([s["proxsuite_share"] for s in stress])),
             "pinocchio_terms_median_us": float(np.median([s["pinocchio_terms"]["median_us"] for s in stress])),
             "qp_median_us": float(np.median([s["qp"]["median_us"] for s in stress])),
             "baseline_rnea_us": float(np.median([s["baseline_rnea_us"] for s in stress])),

@@ -38,11 +38,14 @@ def _controller(d: dict[str, Any]) -> list[Row]:
          f"{100 * (1 - c['proxsuite_share']):.1f} % of steps without a ProxSuite call",
          f"median {_us(c['control_step_median_us'])}, p99 {_us(c['control_step_p99_us'])}",
          f"{c['control_step_over_mj_step']:.2f}x one `mj_step` of the same loop ({_us(c['mj_step_median_us'])}); "
-         f"over {d['repeats']} repeats {min(spread):.2f} to {max(spread):.2f}x"),
+         f"over {d['repeats']} repeats {min(spread):.2f} to {max(spread):.2f}x"
+         + (f"; p99 {c['control_step_p99_over_mj_step_p99']:.2f}x the `mj_step` p99 ({_us(c['mj_step_p99_us'])})"
+            if "mj_step_p99_us" in c else "")),
         ("", "the same, every step solved by ProxSuite",
          f"median {_us(p['control_step_median_us'])}, p99 {_us(p['control_step_p99_us'])}",
          f"{p['control_step_over_mj_step']:.2f}x `mj_step`"),
-        ("", f"stress: random step targets, joints on their limits ({100 * s['unconstrained_share']:.0f} % unconstrained)",
+        ("", f"stress: random step targets, joints on their limits ({100 * s['unconstrained_share']:.0f} % unconstrained, "
+         f"{100 * s.get('proxsuite_share', 0.0):.1f} % to ProxSuite)",
          f"median {_us(s['control_step_median_us'])} (Pinocchio {_us(s['pinocchio_terms_median_us'])}, "
          f"QP {_us(s['qp_median_us'])})",
          f"{s['control_step_over_mj_step']:.2f}x `mj_step`; {s['control_step_over_rnea']:.0f}x one `rnea` "

@@ -119,7 +119,8 @@ class PickPlaceResult:
     ``control_p99_us``: whole control step (Pinocchio + QP);
     ``physics_median_us`` / ``physics_p99_us``: one ``mj_step`` of the same run (the in-run baseline);
     ``n_fallbacks``; ``qp_proxsuite_steps``: control steps whose QP went to
-    ProxSuite (the others were unconstrained, see :mod:`carefulness.robot.qp.controller`);
+    ProxSuite (the others were solved by the box-constrained relaxation, see
+    :mod:`carefulness.robot.qp.controller`);
     ``torque_violations``: steps with a commanded
     ``|tau| > tau_max`` (0 by construction); ``wall_time_s``: wall-clock time
     of the run's stepping loop; ``controller_time_s``: the sum of the control
@@ -308,7 +309,7 @@ def simulate_pick_place(
     liquid_params: LiquidParams | None = None,
     record_every: int = 10,
     with_track: bool = True,
-    unconstrained_first: bool = True,
+    box_first: bool = True,
 ) -> PickPlaceResult:
     """Simulate one pick and place of the cup in ``mode`` with the cup filled to ``fill_fraction``.
 
@@ -323,7 +324,7 @@ def simulate_pick_place(
     ``liquid_params``: the sphere proxy (default :class:`LiquidParams`; its
     ``fill_fraction`` is replaced by ``fill_fraction``); ``record_every``:
     track sampling period in physics steps (1 ms each); ``with_track``: keep
-    the sampled track; ``unconstrained_first``: the controller's shortcut
+    the sampled track; ``box_first``: the controller's shortcut
     (:class:`~carefulness.robot.qp.controller.QPController`; False hands every
     step to ProxSuite, for comparisons). Physics at 1 kHz, one QP per physics step.
 
@@ -357,7 +358,7 @@ def simulate_pick_place(
     dyn.reset_data()
     qa, va = _index(scene.arm_qpos_adr), _index(scene.arm_dof_adr)
     act, gact = _index(scene.arm_actuators), scene.gripper_actuator
-    ctrl = QPController(dyn, params, q_posture=d.qpos[qa].copy(), unconstrained_first=unconstrained_first)
+    ctrl = QPController(dyn, params, q_posture=d.qpos[qa].copy(), box_first=box_first)
     site = d.site(scene.tool_site)
     start = site.xpos.copy()
     traj = pick_and_place(start, cup_xyz, place_xyz, GRASP_ROT, params, task_params)
@@ -377,7 +378,6 @@ def simulate_pick_place(
     grip_cmd = np.array([s.gripper for s in traj.moves])[seg_idx]
     o_req = [s.orientation_required for s in traj.moves]
     rot = traj.rot
-    zero3 = np.zeros(3)
     qp_us = np.zeros(n)
     qp_iter = np.zeros(n, dtype=np.int64)
     ctrl_us = np.zeros(n)
@@ -398,7 +398,7 @@ def simulate_pick_place(
     wall0 = perf()
     for k in range(n):
         i = seg_idx[k]
-        target = TaskTarget(pos=P[k], vel=V[k], acc=A[k], rot=rot, ang_vel=zero3, ang_acc=zero3,
+        target = TaskTarget(pos=P[k], vel=V[k], acc=A[k], rot=rot,  # no angular reference: the shared zeros
                             orientation_required=o_req[i])
         t0 = perf()
         out = step(qpos[qa], qvel[va], target)
