@@ -54,3 +54,18 @@ def test_bad_facts_raise_domain_error(tmp_path):
         load_facts(tmp_path / "missing.yaml")
     with pytest.raises(RobotModelError):
         build_arm_spec(damping=-1.0)
+
+
+def test_facts_are_parsed_once_per_version_of_the_file(tmp_path):
+    f = tmp_path / "facts.yaml"
+    text = default_facts_path().read_text()
+    f.write_text(text)
+    first = load_facts(f)
+    assert load_facts(f) is first  # unchanged: the same, shared facts ...
+    with pytest.raises(ValueError):
+        first.max_torque[0] = 0.0  # ... whose arrays no caller can change
+    f.write_text(text.replace("mass: 5.76", "mass: 5.86"))  # edited (another size): read again
+    assert load_facts(f) is not first and load_facts(f).bodies != first.bodies
+    f.write_text("bodies: [unclosed\n")
+    with pytest.raises(RobotModelError, match="not valid YAML"):
+        load_facts(f)

@@ -12,6 +12,7 @@ relative to its parent; each joint turns about its body's local z axis.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from importlib import resources
@@ -97,13 +98,31 @@ def default_facts_path() -> Path:
 def load_facts(path: str | Path | None = None) -> ArmFacts:
     """Read and validate the robot facts (default: the copy shipped with the package).
 
-    Raises :class:`RobotModelError` naming the offending field.
+    A file is parsed once per process while it stays unchanged (same size and
+    modification time): the arrays of the facts returned are read-only, and
+    shared by every caller. Raises :class:`RobotModelError` naming the offending field.
     """
     p = Path(path) if path is not None else default_facts_path()
     try:
-        raw = yaml.safe_load(p.read_text())
+        st = p.stat()
     except FileNotFoundError as exc:
         raise RobotModelError(f"robot facts not found at {p}; pass the path of iiwa14.yaml") from exc
+    return _parse_facts(p, st.st_mtime_ns, st.st_size)
+
+
+#: libyaml's loader where PyYAML was built with it (the same documents, ten times faster).
+_YAML_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+@functools.lru_cache(maxsize=8)
+def _parse_facts(p: Path, mtime_ns: int, size: int) -> ArmFacts:
+    """:func:`load_facts` of one version of a file (the cache key is its path, modification time and size)."""
+    try:
+        raw = yaml.load(p.read_text(), Loader=_YAML_LOADER)
+    except FileNotFoundError as exc:
+        raise RobotModelError(f"robot facts not found at {p}; pass the path of iiwa14.yaml") from exc
+    except yaml.YAMLError as exc:
+        raise RobotModelError(f"{p}: not valid YAML: {exc}") from exc
     if not isinstance(raw, dict) or "bodies" not in raw:
         raise RobotModelError(f"{p}: expected a mapping with a 'bodies' list")
     bodies = []
@@ -149,6 +168,8 @@ def load_facts(path: str | Path | None = None) -> ArmFacts:
     torque = np.array(_vec(raw["max_joint_torque_nm"], 7, "max_joint_torque_nm"))
     speed = np.deg2rad(_vec(raw["max_joint_speed_deg_s"], 7, "max_joint_speed_deg_s"))
     home = np.array(_vec(raw["home_configuration_rad"], 7, "home_configuration_rad"))
+    for a in (torque, speed, home):
+        a.flags.writeable = False  # shared by every caller of load_facts
     return ArmFacts(str(raw.get("robot", "iiwa14")), tuple(bodies), home, torque, speed)
 
 
