@@ -12,8 +12,8 @@ own bookkeeping (references, outcome measurements, the sampled track).
 Reported as medians over trials, with the share of each part, and as ratios
 to two baselines of the same process: the trial's own ``mj_step`` calls (the
 bare physics of the same task: everything else is overhead on it), and a
-bare ``mj_step`` of the same scene with the arm at rest, times the trial's
-number of steps (what the task's physics costs over a resting scene: the
+bare ``mj_step`` of the same scene with the arm at rest (the median of 1000,
+measured just before each trial), times the trial's number of steps (what the task's physics costs over a resting scene: the
 liquid and the contacts). The robot stage also records the run (Rerun) and
 starts a process per participant: ``stage robot`` logs each trial's split.
 """
@@ -59,7 +59,7 @@ def _trials(trials: Path | None, n: int, seed: int) -> list[tuple[str, np.ndarra
     return out
 
 
-def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: int = 6, seed: int = 0,
+def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: int = 12, seed: int = 0,
         eps: float = 4.0, dt: float = 1 / 120) -> dict[str, Any]:
     """Time ``n_trials`` trials end to end; returns medians, shares and ratios (see module doc)."""
     import mujoco
@@ -77,17 +77,25 @@ def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: i
     clf = PaperClassifier(models, eps=eps, dt=dt)
     from carefulness.robot.liquid import LiquidParams
 
-    bare_step_s = {}
+    bare_scenes = {}
     for fill, liquid in (("empty", None), ("full", LiquidParams())):
         scene = build_scene(liquid=liquid)
-        m = scene.model
-        d = mujoco.MjData(m)
+        bare_scenes[fill] = (scene, mujoco.MjData(scene.model))
+    bare_scenes["half"] = bare_scenes["full"]
+
+    def bare_step_s(fill: str, n: int = 1000) -> float:
+        """Median [s] of ``n`` bare ``mj_step`` calls of the resting scene, measured now (these machines'
+        speed drifts within a run: each trial gets its own baseline, taken just before it)."""
+        scene, d = bare_scenes[fill]
         scene.reset(d)
-        t0 = time.perf_counter()
-        for _ in range(2000):
-            mujoco.mj_step(m, d)
-        bare_step_s[fill] = (time.perf_counter() - t0) / 2000
-    bare_step_s["half"] = bare_step_s["full"]
+        ts = np.empty(n)
+        perf = time.perf_counter
+        for i in range(n):
+            t0 = perf()
+            mujoco.mj_step(scene.model, d)
+            ts[i] = perf() - t0
+        return float(np.median(ts))
+
     task = TaskParams()
     rows = []
     for key, x, xd, cond in _trials(trials, n_trials, seed):
@@ -98,6 +106,7 @@ def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: i
         t_clf = time.perf_counter() - t0
         mode = "careful" if clf.beliefs[1] >= clf.beliefs[0] else "not_careful"
         fill = cond if cond in FILL_LEVELS else "empty"
+        bare_s = bare_step_s(fill)
         t0 = time.perf_counter()
         res = simulate_pick_place(CAREFUL if mode == "careful" else NOT_CAREFUL, FILL_LEVELS[fill],
                                   DEFAULT_CUP_POS, DEFAULT_PLACE_POS, task_params=task, with_track=False)
@@ -107,7 +116,7 @@ def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: i
             "trial": key, "mode": mode, "fill": fill, "capture_steps": int(x.size), "physics_steps": res.n_steps,
             "classifier_s": t_clf, "controller_s": ctrl, "physics_s": phys,
             "robot_total_s": t_total, "other_s": t_total - ctrl - phys,
-            "baseline_bare_mj_step_s": bare_step_s[fill] * res.n_steps,
+            "baseline_bare_mj_step_s": bare_s * res.n_steps,
             "control_median_us": res.control_median_us, "mj_step_median_us": res.physics_median_us,
             "qp_proxsuite_share": res.qp_proxsuite_steps / res.n_steps,
         })
@@ -126,7 +135,9 @@ def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: i
         "ratio_to_bare_mj_step": {
             k: float(np.median([r[k] / r["baseline_bare_mj_step_s"] for r in rows]))
             for k in ("controller_s", "physics_s", "robot_total_s")},
-        "baseline": {"bare_mj_step_us": {k: v * 1e6 for k, v in bare_step_s.items() if k != "half"}},
+        "baseline": {"bare_mj_step_us": {f: float(np.median([r["baseline_bare_mj_step_s"] / r["physics_steps"]
+                                                               for r in rows if r["fill"] == f])) * 1e6
+                                         for f in ("empty", "full") if any(r["fill"] == f for r in rows)}},
         "rows": rows,
         "machine": {"python": platform.python_version()},
     }

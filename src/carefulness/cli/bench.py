@@ -126,7 +126,7 @@ def replay(
     fold: Annotated[Optional[Path], typer.Option(
         help="A fold folder (results/folds/paper): its models and selected settings; default: built-in 1-D models.")] = None,
     trials: Annotated[Optional[Path], typer.Option(help="A per-step table to draw real trials from (results/trials.parquet).")] = None,
-    n_trials: Annotated[int, typer.Option(help="Trials timed (the median is reported).")] = 6,
+    n_trials: Annotated[int, typer.Option(help="Trials timed (the median is reported).")] = 12,
     config: ConfigOpt = None,
 ) -> None:
     """Per-trial cost of the closed loop: classifier, controller (Pinocchio + QP), physics."""
