@@ -494,19 +494,8 @@ def generate(out_dir: str | Path, seed: int = SEED, profile: str = "realistic") 
         raise ValueError(f"unknown cohort profile {profile!r} (realistic, easy)")
     out = Path(out_dir)
     truths = [write_file(s, out, seed) for s in plan(seed)]
-    paths = [out / t.spec.relpath for t in truths]
-    write_bytes(out / "participants.tsv", _participants_tsv(seed).encode("utf-8"))
-    write_bytes(out / "synthetic_truth.tsv", _truth_tsv(truths).encode("utf-8"))
-    write_bytes(out / "README.md", readme(truths, seed, out).encode("utf-8"))
-    return paths + [out / "participants.tsv", out / "synthetic_truth.tsv", out / "README.md"]
-
-
-def _participants_tsv(seed: int) -> str:
-    lines = ["participant\ttask\tsynthetic\tnotes"]
-    for p in PARTICIPANTS:
-        lines.append(f"{p.id}\t{p.task}\tyes\tSYNTHETIC virtual participant (carefulness.synth, seed {seed}); "
-                     f"{p.traits}; formats: {p.formats}")
-    return "\n".join(lines) + "\n"
+    return writers.write_cohort_index(out, [out / t.spec.relpath for t in truths], PARTICIPANTS, seed,
+                                      truth_tsv=_truth_tsv(truths), readme=readme(truths, seed, out))
 
 
 TRUTH_COLUMNS = ("path", "participant", "task", "object", "condition", "trial", "format", "length_unit", "body",

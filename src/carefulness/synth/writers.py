@@ -15,13 +15,13 @@ Motive files have CRLF line ends and UTF-8 text; legacy files LF and ASCII.
 from __future__ import annotations
 
 import hashlib
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from carefulness.io.atomic import atomic_path
+from carefulness.io.atomic import atomic_path, write_bytes
 from carefulness.synth.motion import RATE_HZ, Sampled, qrot
 
 #: Marker positions in each rigid body's frame [m].
@@ -258,3 +258,24 @@ def write_c3d(path: Path, sim: Sampled, missing: np.ndarray, *, subject: str, de
     c.add_parameter("TRIAL", "DESCRIPTION", [description])
     with atomic_path(path) as tmp:
         c.write(str(tmp))
+
+
+def participants_tsv(participants: Iterable, seed: int) -> str:
+    """``participants.tsv`` of a synthetic cohort: one row per virtual participant (``id``, ``task``,
+    ``traits``, ``formats``), every row saying it is synthetic."""
+    lines = ["participant\ttask\tsynthetic\tnotes"]
+    for p in participants:
+        lines.append(f"{p.id}\t{p.task}\tyes\tSYNTHETIC virtual participant (carefulness.synth, seed {seed}); "
+                     f"{p.traits}; formats: {p.formats}")
+    return "\n".join(lines) + "\n"
+
+
+def write_cohort_index(out: Path, trial_files: list[Path], participants: Iterable, seed: int, *, truth_tsv: str,
+                       readme: str) -> list[Path]:
+    """Beside a cohort's trial files, its ``participants.tsv``, ``synthetic_truth.tsv`` and ``README.md``
+    (each written atomically); returns the trial files and these three."""
+    index = {"participants.tsv": participants_tsv(participants, seed), "synthetic_truth.tsv": truth_tsv,
+             "README.md": readme}
+    for name, text in index.items():
+        write_bytes(out / name, text.encode("utf-8"))
+    return [*trial_files, *(out / name for name in index)]
