@@ -13,7 +13,8 @@ Reported as medians over trials, with the share of each part, and as ratios
 to two baselines of the same process: the trial's own ``mj_step`` calls (the
 bare physics of the same task: everything else is overhead on it), and a
 bare ``mj_step`` of the same scene with the arm at rest (the median of 1000,
-measured just before each trial), times the trial's number of steps (what the task's physics costs over a resting scene: the
+measured just before each trial), times the trial's number of steps (what
+the task's physics costs over a resting scene: the
 liquid and the contacts). The robot stage also records the run (Rerun) and
 starts a process per participant: ``stage robot`` logs each trial's split.
 """

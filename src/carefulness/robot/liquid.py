@@ -229,8 +229,7 @@ def add_liquid(
             type=mujoco.mjtGeom.mjGEOM_SPHERE,
             size=[p.radius, 0, 0],
             density=p.density,
-            condim=1,
-            priority=2,  # the spheres' contact settings win over the table's
+            condim=1,  # its contact settings: the contact pairs below carry them
             contype=0,
             conaffinity=0,
             solref=list(p.solref),

@@ -119,8 +119,6 @@ def _parse_facts(p: Path, mtime_ns: int, size: int) -> ArmFacts:
     """:func:`load_facts` of one version of a file (the cache key is its path, modification time and size)."""
     try:
         raw = yaml.load(p.read_text(), Loader=_YAML_LOADER)
-    except FileNotFoundError as exc:
-        raise RobotModelError(f"robot facts not found at {p}; pass the path of iiwa14.yaml") from exc
     except yaml.YAMLError as exc:
         raise RobotModelError(f"{p}: not valid YAML: {exc}") from exc
     if not isinstance(raw, dict) or "bodies" not in raw:
