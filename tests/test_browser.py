@@ -48,6 +48,10 @@ REPO = Path(__file__).resolve().parents[1]
 WIDTH, HEIGHT = 1600, 1000
 #: The longest wait for the data to show [s] (35 to 60 s were seen on 2 busy cores).
 LOAD_TIMEOUT_S = 300.0
+#: How long a key press may take to show before it is pressed again [s].
+PRESS_RETRY_S = 40.0
+#: Keys as (key, code, Windows virtual key code) for CDP's Input.dispatchKeyEvent.
+SPACE, RIGHT = (" ", "Space", 32), ("ArrowRight", "ArrowRight", 39)
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="no Chromium installed (Debian: apt-get install chromium)")
 
@@ -183,9 +187,9 @@ class Viewer:
         source = urllib.parse.quote(f"rerun+http://127.0.0.1:{self.grpc}/proxy", safe="")
         self.browser.open(f"http://127.0.0.1:{self.web}/?url={source}&renderer=webgl")
 
-    def wait_for(self, ready, what: str) -> np.ndarray:
-        """Screenshots until ``ready(image)`` holds; fails with the last one's path after :data:`LOAD_TIMEOUT_S`."""
-        deadline = time.monotonic() + LOAD_TIMEOUT_S
+    def wait_for(self, ready, what: str, timeout: float = LOAD_TIMEOUT_S) -> np.ndarray:
+        """Screenshots until ``ready(image)`` holds; fails with the last one's path after ``timeout`` [s]."""
+        deadline = time.monotonic() + timeout
         image = np.zeros((HEIGHT, WIDTH, 3), dtype=np.uint8)
         while True:
             try:
@@ -199,13 +203,34 @@ class Viewer:
                 return image
             if time.monotonic() > deadline:
                 path = keep(image, f"timeout-{what}")
-                pytest.fail(f"{what}: the page did not show it within {LOAD_TIMEOUT_S:.0f} s (last screenshot {path})")
+                pytest.fail(f"{what}: the page did not show it within {timeout:.0f} s (last screenshot {path})")
             time.sleep(3)
 
+    def press(self, key: tuple[str, str, int], ready, what: str) -> np.ndarray:
+        """Press ``key`` (key, code, virtual key code) on the viewer's canvas until ``ready(screenshot)`` holds.
+
+        The canvas is given the keyboard focus first (the viewer reads keys only there). A press the page
+        has not shown within :data:`PRESS_RETRY_S` is pressed again (one was seen lost on 2 busy cores);
+        ``ready`` compares with the screenshot from before the first press, so a press that only showed
+        late and a second one that undid it both leave ``ready`` false, and the next press sets it.
+        """
+        deadline = time.monotonic() + LOAD_TIMEOUT_S
+        presses = 0
+        while True:
+            self.browser.call("Runtime.evaluate", {"expression": "document.getElementById('the_canvas_id')?.focus()"})
+            self.browser.key(*key)
+            presses += 1
+            left = deadline - time.monotonic()
+            if left <= PRESS_RETRY_S:
+                return self.wait_for(ready, f"{what} ({presses} presses)", max(left, 1.0))
+            try:
+                return self.wait_for(ready, what, PRESS_RETRY_S)
+            except pytest.fail.Exception:
+                continue
+
     def step(self, before: np.ndarray) -> np.ndarray:
-        """Press the right arrow (one time step) and wait until the time field shows another time."""
-        self.browser.key("ArrowRight", "ArrowRight", 39)
-        return self.wait_for(lambda im: changed(im, before, TIME_FIELD), "a time step")
+        """Press the right arrow (one time step) until the time field shows another time."""
+        return self.press(RIGHT, lambda im: changed(im, before, TIME_FIELD), "a time step")
 
     def close(self) -> None:
         self.browser.close()
@@ -404,16 +429,9 @@ def test_trial_recording_in_the_browser(tmp_path: Path, results: Path, participa
         checks = trial_checks(end)
         assert all(checks.values()), checks
         assert object_pixels(end, shape.color) > 80, "the object is not drawn in its own colour"
-        # The start: pause, step once past the end (the cursor wraps to the start), then step on, 20 ms a
-        # press, to the middle of the person's motion (the robot waits) and to the middle of the whole trial
-        # (the robot moves the object).
-        from carefulness.record import read_rrd
-
-        t_end = max(float(rb.column("time").cast("int64").to_numpy().max()) * 1e-9
-                    for e, rb in read_rrd(rrd) if e == "/plots/robot/torque" and "time" in rb.schema.names)
-        b = viewer.browser
-        b.key(" ", "Space", 32)  # pause: the play button changes
-        paused = viewer.wait_for(lambda im: changed(im, end, PLAY_BUTTON), f"{name} pause")
+        # The start: pause (the play button changes), then step once past the end (the cursor wraps to the
+        # start).
+        paused = viewer.press(SPACE, lambda im: changed(im, end, PLAY_BUTTON), f"{name} pause")
         # One step past the end wraps the cursor to the start (waited for on the page: the time field changes).
         start = viewer.step(paused)
         keep(start, f"{name}-start")
@@ -422,16 +440,12 @@ def test_trial_recording_in_the_browser(tmp_path: Path, results: Path, participa
         # object (its view changed from the start's: waited for on the page). The viewer takes no mouse
         # input here and a key step is 20 ms, so where it pauses is approximate: the time field in each
         # screenshot says where.
-        b.key(" ", "Space", 32)
-        playing = viewer.wait_for(lambda im: changed(im, start, TIME_FIELD), f"{name} playing")
+        playing = viewer.press(SPACE, lambda im: changed(im, start, TIME_FIELD), f"{name} playing")
         time.sleep(0.5 * t_motion)
-        b.key(" ", "Space", 32)
-        shots["person-middle"] = viewer.wait_for(lambda im: changed(im, playing, PLAY_BUTTON), f"{name} pause")
+        shots["person-middle"] = viewer.press(SPACE, lambda im: changed(im, playing, PLAY_BUTTON), f"{name} pause")
         keep(shots["person-middle"], f"{name}-person-middle")
-        b.key(" ", "Space", 32)
-        moving = viewer.wait_for(lambda im: moved(im, start, ROBOT_3D) > 20000, f"{name} the robot moving")
-        b.key(" ", "Space", 32)
-        shots["middle"] = viewer.wait_for(lambda im: changed(im, moving, PLAY_BUTTON), f"{name} pause")
+        moving = viewer.press(SPACE, lambda im: moved(im, start, ROBOT_3D) > 20000, f"{name} the robot moving")
+        shots["middle"] = viewer.press(SPACE, lambda im: changed(im, moving, PLAY_BUTTON), f"{name} pause")
         keep(shots["middle"], f"{name}-middle")
         # The robot stands posed and waiting from the start: robot pixels in every screenshot.
         for label, image in shots.items():
