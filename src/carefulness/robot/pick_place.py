@@ -395,11 +395,12 @@ def simulate_pick_place(
     perf = time.perf_counter
     step = ctrl.step
     mj_step = mujoco.mj_step
+    # One target, its fields assigned at every step (no angular reference: the shared zeros).
+    target = TaskTarget(pos=P[0], vel=V[0], acc=A[0], rot=rot)
     wall0 = perf()
     for k in range(n):
         i = seg_idx[k]
-        target = TaskTarget(pos=P[k], vel=V[k], acc=A[k], rot=rot,  # no angular reference: the shared zeros
-                            orientation_required=o_req[i])
+        target.pos, target.vel, target.acc, target.orientation_required = P[k], V[k], A[k], o_req[i]
         t0 = perf()
         out = step(qpos[qa], qvel[va], target)
         t1 = perf()

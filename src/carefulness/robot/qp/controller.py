@@ -67,7 +67,7 @@ BOX_QP = "box_qp"
 # Looked up once (the control step runs at 1 kHz; module attribute lookups add up).
 _perf = time.perf_counter
 _isfinite = math.isfinite
-_multiply, _maximum, _minimum, _subtract = np.multiply, np.maximum, np.minimum, np.subtract
+_abs, _maximum, _minimum, _multiply, _subtract = np.abs, np.maximum, np.minimum, np.multiply, np.subtract
 # MuJoCo's box-constrained QP (projected Newton): 7 variables in about a microsecond.
 _box_qp = mujoco.mju_boxQP
 #: Number of arm joints (and of the QP's variables).
@@ -174,18 +174,13 @@ class QPController:
         self._g = np.zeros(n)
         self._c = np.zeros(n)  # c = h + D qd: tau = M qdd + c
         self._damping = np.asarray(dynamics.damping, float).copy()
-        # z = [qdd, tau] of the candidate solution (qdd also the box QP's warm start), its bounds
-        # [lb_qdd, -tau_max], [ub_qdd, tau_max], and the slack of both.
-        self._z = np.zeros(2 * n)
-        self._z_qdd, self._z_tau = self._z[:n], self._z[n:]
-        self._lb = np.zeros(2 * n)
-        self._ub = np.zeros(2 * n)
-        self._lb_qdd, self._ub_qdd = self._lb[:n], self._ub[:n]
-        self._slack = np.zeros(4 * n)
-        self._slack_lo, self._slack_hi = self._slack[:2 * n], self._slack[2 * n:]
+        # The box QP's solution qdd (also its next warm start) and its torques, the bounds on qdd, and the
+        # torques' slack tau_max - |tau|.
+        self._z_qdd, self._z_tau = np.zeros(n), np.zeros(n)
+        self._lb_qdd, self._ub_qdd = np.zeros(n), np.zeros(n)
+        self._slack = np.zeros(n)
         self._box_R = np.zeros((n, n + 7))  # mju_boxQP's workspace (its subspace Cholesky factor)
         self._torque_box = TorqueBox(self.tau_max)
-        self._lb[n:], self._ub[n:] = self._torque_box.lower, self._torque_box.upper
         self._tau_lo, self._tau_hi = self._torque_box.lower, self._torque_box.upper
         self._l_tau = np.zeros(n)  # -tau_max - c
         self._u_tau = np.zeros(n)  # tau_max - c
@@ -293,7 +288,7 @@ class QPController:
         Ft.dot(F, out=H)
         self._Lt.dot(y, out=g)
         self._accel_bounds(self._yw, self._lb_qdd, self._ub_qdd)
-        z, z_qdd, z_tau = self._z, self._z_qdd, self._z_tau
+        z_qdd, z_tau = self._z_qdd, self._z_tau
         if self.box_first:
             # The QP without its torque inequality (warm-started from the last step's qdd; reads H's lower
             # triangle) ...
@@ -301,10 +296,10 @@ class QPController:
             if n_free >= 0:
                 M.dot(z_qdd, out=z_tau)
                 z_tau += c
-                # ... is the QP's solution when its torques are within the limits (NaN fails the test).
-                _subtract(z, self._lb, out=self._slack_lo)
-                _subtract(self._ub, z, out=self._slack_hi)
+                # ... is the QP's solution when its torques are within the (symmetric) limits: mju_boxQP's
+                # qdd is inside its box by construction. NaN fails the test.
                 sl = self._slack
+                _subtract(self._tau_hi, _abs(z_tau, out=sl), out=sl)
                 if sl[sl.argmin()] >= 0.0:
                     self._qp_stale = True
                     if n_free == _N:

@@ -68,10 +68,15 @@ def _zero3() -> np.ndarray:
     return ZERO3
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class TaskTarget:
     """Desired tool-frame motion, world frame: position [m], velocity [m/s], acceleration [m/s^2];
-    orientation (3, 3) with angular velocity [rad/s] and acceleration [rad/s^2] (None: no orientation task)."""
+    orientation (3, 3) with angular velocity [rad/s] and acceleration [rad/s^2] (None: no orientation task).
+
+    The controller only reads it, within :meth:`QPController.step`; a control loop may keep one target and
+    assign its fields at every step (cheaper than a new object per step at 1 kHz). The arrays are not
+    copied: assign new arrays (or rows of precomputed ones) rather than writing into them in place.
+    """
 
     pos: np.ndarray
     vel: np.ndarray = field(default_factory=_zero3)  # defaults: the shared read-only zero vector
