@@ -1,7 +1,10 @@
 """robot/qp/controller.py: the QP controller in real MuJoCo physics (mj_step at 1 kHz with its torques)."""
 
+import mujoco
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from proxsuite import proxqp
 
 from _robot_sim import make_sim
@@ -174,3 +177,19 @@ def test_box_qp_steps_skip_proxsuite_and_torque_bounds_use_it(sim):
     assert np.all(np.abs(out.tau) <= weak.tau_max + 1e-9)
     again = weak.step(q, np.zeros(7), hold)  # the box QP is tried again first, and ProxSuite warm-started
     assert again.status == "PROXQP_SOLVED" and weak.n_proxsuite == 2
+
+
+@settings(max_examples=300, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), scale=st.floats(-2.0, 3.0))
+def test_mju_box_qp_answers_inside_its_box(seed: int, scale: float) -> None:
+    # The controller checks only the torques of the box QP's answer (QPController.step): it relies on
+    # mju_boxQP returning accelerations inside their bounds, for any convex QP and warm start.
+    rng = np.random.default_rng(seed)
+    a = rng.normal(size=(7, 7))
+    H = a @ a.T + 1e-3 * np.eye(7)
+    g = rng.normal(size=7) * 10.0**scale
+    lo, hi = -rng.uniform(0.0, 5.0, 7), rng.uniform(0.0, 5.0, 7)
+    x = rng.uniform(lo, hi) if seed % 2 else rng.normal(size=7) * 10.0  # warm start inside or anywhere
+    n_free = mujoco.mju_boxQP(x, np.zeros((7, 14)), None, H, g, lo, hi)
+    assert n_free >= 0
+    assert np.all(x >= lo) and np.all(x <= hi)
