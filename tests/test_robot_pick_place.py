@@ -125,3 +125,28 @@ def test_the_robot_package_never_imports_the_recordings():
     code = ("import sys, carefulness.robot.pick_place, carefulness.robot.calibration; "
             "assert 'carefulness.record' not in sys.modules and 'rerun' not in sys.modules, sorted(sys.modules)")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_the_gripper_cup_contact_test_sees_only_contacts_between_the_two():
+    import mujoco
+
+    from carefulness.robot.pick_place import _cell, _place, _sides, _touches
+
+    cell = _cell(None)
+    m = cell.scene.model
+    d = _place(cell, np.asarray(DEFAULT_CUP_POS, float), np.asarray(DEFAULT_PLACE_POS, float))
+    side = cell.grip_cup
+    assert set(np.unique(side)) == {0, 1, 2} and np.all((side == 2) == (m.geom_bodyid == cell.cup_id))
+    for _ in range(20):  # the cup comes to stand on the table (the robot at its ready pose, unactuated)
+        mujoco.mj_step(m, d)
+    # contacts with the table, none with the gripper
+    assert d.ncon > 0 and not _touches(d, side)
+    # the cup's base moved onto a colliding geom of the gripper: contacts between the two
+    finger = next(g for g in np.flatnonzero(side == 1) if m.geom_contype[g] or m.geom_conaffinity[g])
+    d.qpos[cell.cup_qadr:cell.cup_qadr + 3] = d.geom_xpos[finger]
+    mujoco.mj_forward(m, d)
+    assert _touches(d, side)
+    # the same contacts with the two sides swapped, and a geom on both sides is refused
+    assert _touches(d, np.where(side == 0, 0, 3 - side).astype(np.int8))
+    with pytest.raises(RobotModelError, match="both sides"):
+        _sides(side == 1, side >= 1)

@@ -216,8 +216,7 @@ class _Cell:
     place_site: int
     rec_bodies: list[int]
     shapes: list[list[tuple[Any, ...]]]
-    gripper_geom: np.ndarray  # (ngeom,) bool: geoms of the gripper
-    cup_geom: np.ndarray  # (ngeom,) bool: geoms of the cup body
+    grip_cup: np.ndarray  # (ngeom,) int8: 1 a geom of the gripper, 2 of the cup body, else 0 (_touches)
 
 
 _CELLS: dict[LiquidParams | None, _Cell] = {}
@@ -260,8 +259,8 @@ def _cell(lp: LiquidParams | None) -> _Cell:
         liq_offset=m.body_pos[liq_ids] - np.asarray(DEFAULT_CUP_POS, float),
         place_site=int(m.site("place_target").id), rec_bodies=rec_bodies,
         shapes=[_body_shapes(m, b) for b in rec_bodies],
-        gripper_geom=np.array([m.body(int(b)).name.startswith(GRIPPER_PREFIX) for b in m.geom_bodyid]),
-        cup_geom=m.geom_bodyid == cup_id,
+        grip_cup=_sides(np.array([m.body(int(b)).name.startswith(GRIPPER_PREFIX) for b in m.geom_bodyid]),
+                        m.geom_bodyid == cup_id),
     )
     _CELLS[lp] = cell
     return cell
@@ -282,13 +281,20 @@ def _place(cell: _Cell, cup_pos: np.ndarray, place_pos: np.ndarray) -> mujoco.Mj
     return d
 
 
-def _touches(d: mujoco.MjData, geoms_a: np.ndarray, geoms_b: np.ndarray) -> bool:
-    """Whether any active contact is between a geom of ``geoms_a`` and one of ``geoms_b`` (bool masks)."""
+def _touches(d: mujoco.MjData, side: np.ndarray) -> bool:
+    """Whether any active contact is between a geom of side 1 and one of side 2 (``side``: (ngeom,) int8 of
+    0, 1 and 2; see :func:`_sides`)."""
     if d.ncon == 0:
         return False
-    g = d.contact.geom
-    a, b = geoms_a[g[:, 0]], geoms_b[g[:, 1]]
-    return bool(np.any((a & b) | (geoms_b[g[:, 0]] & geoms_a[g[:, 1]])))
+    s = side[d.contact.geom]
+    return bool((s[:, 0] * s[:, 1] == 2).any())
+
+
+def _sides(side_1: np.ndarray, side_2: np.ndarray) -> np.ndarray:
+    """The (ngeom,) int8 codes of :func:`_touches` from two disjoint geom masks: 1, 2, else 0."""
+    if np.any(side_1 & side_2):
+        raise RobotModelError("a geom cannot be on both sides of a contact test")
+    return side_1.astype(np.int8) + 2 * side_2.astype(np.int8)
 
 
 def _index(adr: np.ndarray) -> slice | np.ndarray:
@@ -386,7 +392,7 @@ def simulate_pick_place(
     peak_tilt = peak_grip_tilt = peak_acc = 0.0
     v_prev = d.qvel[cup_qvel : cup_qvel + 3].copy()
     cup_v, cup_w = d.qvel[cup_qvel : cup_qvel + 3], d.qvel[cup_qvel + 3 : cup_qvel + 6]
-    gripper_geom, cup_geom = cell.gripper_geom, cell.cup_geom
+    grip_cup = cell.grip_cup
     k_release = int(np.ceil(t_release / dt - 1e-9))
     rest_v2, rest_w2 = REST_SPEED**2, REST_ANGULAR_SPEED**2
     settled_at: int | None = None  # the step after which the cup has been released and at rest
@@ -415,7 +421,7 @@ def simulate_pick_place(
         qp_iter[k] = out.iterations
         taus[k] = tau
         if k >= k_release:  # released and at rest: the cheap velocity test first, then the contacts
-            if cup_v.dot(cup_v) < rest_v2 and cup_w.dot(cup_w) < rest_w2 and not _touches(d, gripper_geom, cup_geom):
+            if cup_v.dot(cup_v) < rest_v2 and cup_w.dot(cup_w) < rest_w2 and not _touches(d, grip_cup):
                 if settled_at is None:
                     settled_at = k
             else:
