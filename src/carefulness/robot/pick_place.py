@@ -17,6 +17,7 @@ SI units (m, s, rad; tilts in degrees), world frame of the simulation
 
 from __future__ import annotations
 
+import math
 import time
 import warnings
 from collections.abc import Mapping
@@ -40,6 +41,7 @@ from carefulness.robot.scene import (
     TOOL_UP,
     Scene,
     build_scene,
+    clip_unit,
     tilt_deg,
 )
 from carefulness.robot.trajectory import TaskParams, pick_and_place
@@ -430,10 +432,11 @@ def simulate_pick_place(
             t = k * dt
             carried = t_lift <= t <= t_release
             R = d.xmat[cup_id].reshape(3, 3)
-            cup_tilt = float(np.degrees(np.arccos(np.clip(R[2, 2], -1.0, 1.0))))
+            cup_tilt = float(np.degrees(np.arccos(clip_unit(R[2, 2]))))
             grip_tilt = tilt_deg(site.xmat.reshape(3, 3), TOOL_UP)
             v = d.qvel[cup_qvel : cup_qvel + 3]
-            acc = float(np.linalg.norm(v - v_prev)) / (record_every * dt)
+            dv = v - v_prev
+            acc = math.sqrt(dv.dot(dv)) / (record_every * dt)
             v_prev = v.copy()
             if carried:
                 peak_tilt = max(peak_tilt, cup_tilt)

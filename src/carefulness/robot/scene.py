@@ -17,6 +17,7 @@ the liquid proxy (:mod:`carefulness.robot.liquid`) poured in and settled; the
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from importlib import resources
 
@@ -44,6 +45,7 @@ __all__ = [
     "TOOL_UP",
     "Scene",
     "build_scene",
+    "clip_unit",
     "gripper_spec",
     "tilt_deg",
 ]
@@ -74,7 +76,12 @@ def tilt_deg(rot: np.ndarray, up_tool: np.ndarray) -> float:
     ``tilt_deg(R_tool, TOOL_UP)`` is how far the gripper is tilted from its upright grasp orientation.
     """
     u = rot @ up_tool
-    return float(np.degrees(np.arccos(np.clip(u[2] / np.linalg.norm(u), -1.0, 1.0))))
+    return float(np.degrees(np.arccos(clip_unit(u[2] / math.sqrt(u.dot(u))))))
+
+
+def clip_unit(x: float) -> float:
+    """``x`` clipped to [-1, 1] (NaN stays NaN): ``np.clip`` of one number, without its per-call overhead."""
+    return -1.0 if x < -1.0 else (1.0 if x > 1.0 else x)
 
 
 @dataclass
