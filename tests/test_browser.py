@@ -274,13 +274,37 @@ def busy(part: np.ndarray) -> float:
     return float((np.abs(gray - np.median(gray)) > 25).mean())
 
 
-#: The time panel's play button and current-time field (fractions of the viewport: x0, x1, y0, y1).
-PLAY_BUTTON = (0.006, 0.024, 0.855, 0.875)
-TIME_FIELD = (0.165, 0.29, 0.855, 0.875)
+#: The time panel's play button and current-time field: their columns (fractions of the viewport's width),
+#: on the row of controls just below the panel's top edge (:func:`time_controls`).
+PLAY_BUTTON = (0.006, 0.024)
+TIME_FIELD = (0.165, 0.29)
+#: The colour of the line along the time panel's top edge, and the controls' rows below it [px].
+PANEL_EDGE = (223, 223, 223)
+CONTROL_ROWS = (5, 25)
 
 
-def changed(image: np.ndarray, before: np.ndarray, where: tuple[float, float, float, float]) -> bool:
-    return not np.array_equal(region(image, *where), region(before, *where))
+def time_panel_top(image: np.ndarray) -> int:
+    """The row of the time panel's top edge: the highest full-width line of :data:`PANEL_EDGE` in the lower half.
+
+    The viewer does not always give the time panel the same height (it was seen 100 px taller on one page
+    load of the same recording and blueprint), so its controls are found, not assumed at a fixed height.
+    """
+    h = image.shape[0]
+    lower = image[h // 2:h - CONTROL_ROWS[1]].astype(np.int32)
+    edge = (np.abs(lower - np.array(PANEL_EDGE)) <= 2).all(axis=-1).mean(axis=1) >= 0.9
+    rows = np.flatnonzero(edge)
+    return h // 2 + int(rows[0]) if rows.size else int(0.85 * h)
+
+
+def time_controls(image: np.ndarray, columns: tuple[float, float]) -> np.ndarray:
+    """The pixels of one time-panel control (:data:`PLAY_BUTTON`, :data:`TIME_FIELD`)."""
+    top, w = time_panel_top(image), image.shape[1]
+    return image[top + CONTROL_ROWS[0]:top + CONTROL_ROWS[1], int(columns[0] * w):int(columns[1] * w)]
+
+
+def changed(image: np.ndarray, before: np.ndarray, control: tuple[float, float]) -> bool:
+    """Whether a time-panel control looks different in ``image`` than in ``before``."""
+    return not np.array_equal(time_controls(image, control), time_controls(before, control))
 
 
 def moved(image: np.ndarray, before: np.ndarray, where: tuple[float, float, float, float]) -> int:
