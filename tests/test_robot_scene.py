@@ -44,3 +44,15 @@ def test_bad_positions_and_a_liquid_without_cup_are_refused():
 
     with pytest.raises(RobotModelError, match="needs the cup"):
         build_scene(with_gripper=False, with_cup=False, liquid=LiquidParams())
+
+
+def test_upright_tilt_and_clip_unit():
+    from carefulness.robot.scene import clip_unit, upright_tilt_deg
+
+    assert upright_tilt_deg(np.eye(3)) == 0.0
+    about_y = np.array([[np.cos(0.5), 0, np.sin(0.5)], [0, 1, 0], [-np.sin(0.5), 0, np.cos(0.5)]])
+    assert upright_tilt_deg(about_y) == pytest.approx(np.degrees(0.5))
+    assert upright_tilt_deg(-np.eye(3)) == pytest.approx(180.0)
+    # rounding just beyond +-1 is clipped; NaN stays NaN (a broken state is not reported as upright)
+    assert clip_unit(1.0 + 1e-15) == 1.0 and clip_unit(-1.0 - 1e-15) == -1.0 and clip_unit(0.25) == 0.25
+    assert np.isnan(clip_unit(float("nan")))

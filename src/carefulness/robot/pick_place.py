@@ -41,8 +41,8 @@ from carefulness.robot.scene import (
     TOOL_UP,
     Scene,
     build_scene,
-    clip_unit,
     tilt_deg,
+    upright_tilt_deg,
 )
 from carefulness.robot.trajectory import TaskParams, pick_and_place
 
@@ -432,7 +432,7 @@ def simulate_pick_place(
             t = k * dt
             carried = t_lift <= t <= t_release
             R = d.xmat[cup_id].reshape(3, 3)
-            cup_tilt = float(np.degrees(np.arccos(clip_unit(R[2, 2]))))
+            cup_tilt = upright_tilt_deg(R)
             grip_tilt = tilt_deg(site.xmat.reshape(3, 3), TOOL_UP)
             v = d.qvel[cup_qvel : cup_qvel + 3]
             dv = v - v_prev
@@ -486,7 +486,7 @@ def simulate_pick_place(
         cup_settled=settled_at is not None,
         release_time_s=t_release,
         cup_error_m=float(np.linalg.norm(cup_final - place_xyz)),
-        cup_final_tilt_deg=float(np.degrees(np.arccos(np.clip(R[2, 2], -1.0, 1.0)))),
+        cup_final_tilt_deg=upright_tilt_deg(R),
         peak_cup_tilt_deg=peak_tilt,
         peak_gripper_tilt_deg=peak_grip_tilt,
         peak_cup_acc_m_s2=peak_acc,

@@ -48,6 +48,7 @@ __all__ = [
     "clip_unit",
     "gripper_spec",
     "tilt_deg",
+    "upright_tilt_deg",
 ]
 
 #: Name prefix of everything of the gripper in the scene.
@@ -77,6 +78,12 @@ def tilt_deg(rot: np.ndarray, up_tool: np.ndarray) -> float:
     """
     u = rot @ up_tool
     return float(np.degrees(np.arccos(clip_unit(u[2] / math.sqrt(u.dot(u))))))
+
+
+def upright_tilt_deg(rot: np.ndarray) -> float:
+    """Angle [deg] between a body's own z axis, mapped to the world by ``rot`` (3, 3), and world z
+    (e.g. how far the cup leans from standing upright)."""
+    return float(np.degrees(np.arccos(clip_unit(rot[2, 2]))))
 
 
 def clip_unit(x: float) -> float:
