@@ -56,3 +56,29 @@ def test_upright_tilt_and_clip_unit():
     # rounding just beyond +-1 is clipped; NaN stays NaN (a broken state is not reported as upright)
     assert clip_unit(1.0 + 1e-15) == 1.0 and clip_unit(-1.0 - 1e-15) == -1.0 and clip_unit(0.25) == 0.25
     assert np.isnan(clip_unit(float("nan")))
+
+
+@pytest.mark.parametrize("liquid", [False, True])
+def test_the_spec_recompiles_to_the_scene_model_keyframes_included(liquid):
+    # build_scene compiles once and fills the keyframes in on the model and on the spec: both must agree,
+    # so a user who edits scene.spec and recompiles starts from the same keyframes.
+    from carefulness.robot.liquid import LiquidParams, liquid_body_ids
+
+    scene = build_scene(liquid=LiquidParams(fill_fraction=0.9) if liquid else None)
+    m, m2 = scene.model, scene.spec.compile()
+
+    def saved(model):
+        buf = np.zeros(mujoco.mj_sizeModel(model), np.uint8)
+        mujoco.mj_saveModel(model, None, buf)
+        return buf
+
+    assert np.array_equal(saved(m), saved(m2))
+    home, ready = m.key("home").id, m.key("ready").id
+    assert not np.array_equal(m.key_qpos[home], m.key_qpos[ready])  # the ready pose is not the home pose
+    assert np.all(m.key_ctrl == 0.0)
+    if liquid:
+        ids = set(liquid_body_ids(m).tolist())
+        adr = [m.jnt_qposadr[j] for j in range(m.njnt) if m.jnt_bodyid[j] in ids]
+        # the settled liquid, the same in both keyframes, and not where it was poured
+        np.testing.assert_array_equal(m.key_qpos[home, adr], m.key_qpos[ready, adr])
+        assert not np.allclose(m.key_qpos[home, adr], m.qpos0[adr])

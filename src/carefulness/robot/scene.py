@@ -223,24 +223,30 @@ def build_scene(
         # The gripper's links against the arm's last links are not modelled.
         for a in ("link6", "link7"):
             spec.add_exclude(bodyname1=a, bodyname2=GRIPPER_PREFIX + "base_mount")
-    # The keyframe covers the arm; extend it for the gripper and cup dofs.
-    model0 = spec.compile()
-    key = spec.key("home")
-    qpos = model0.qpos0.copy()
-    qpos[[model0.joint(j).qposadr[0] for j in ARM_JOINTS]] = np.asarray(key.qpos)[:7]
-    key.qpos = list(qpos)
-    key.ctrl = [0.0] * model0.nu
-    site = TCP_SITE if with_gripper else FLANGE_SITE
-    q_ready = solve_ik(model0, site, READY_POS, GRASP_ROT, np.array([0.0, 0.5, 0.0, -1.5, 0.0, 1.2, 0.0]))
-    qpos[[model0.joint(j).qposadr[0] for j in ARM_JOINTS]] = q_ready
-    spec.add_key(name="ready", qpos=list(qpos), ctrl=[0.0] * model0.nu)
+    # One compile: the "ready" keyframe needs the compiled model (its IK, the liquid's settling), so it is
+    # added empty and both keyframes are filled in on the compiled model and on the spec alike (the spec
+    # recompiles to the same keyframes). The arm's "home" keyframe covers the arm; extended here for
+    # the gripper and cup dofs.
+    spec.add_key(name="ready")
     model = spec.compile()
+    home_arm = np.asarray(spec.key("home").qpos, float)[:7]  # read once compiled, as MuJoCo fills it in
+    arm = [model.joint(j).qposadr[0] for j in ARM_JOINTS]
+    qpos = model.qpos0.copy()
+    qpos[arm] = home_arm
+    keys = {"home": qpos.copy()}
+    site = TCP_SITE if with_gripper else FLANGE_SITE
+    q_ready = solve_ik(model, site, READY_POS, GRASP_ROT, np.array([0.0, 0.5, 0.0, -1.5, 0.0, 1.2, 0.0]))
+    qpos[arm] = q_ready
+    keys["ready"] = qpos
     if liquid is not None and with_cup:
-        settled = settle_liquid(model, qpos)
-        for name in ("home", "ready"):
-            k = spec.key(name)
-            kq = np.array(k.qpos)
-            kq[settled[0]] = settled[1]
-            k.qpos = list(kq)
-        model = spec.compile()
+        adr, settled = settle_liquid(model, qpos)
+        for kq in keys.values():
+            kq[adr] = settled
+    for name, kq in keys.items():
+        k = spec.key(name)
+        k.qpos = list(kq)
+        k.ctrl = [0.0] * model.nu
+        i = model.key(name).id
+        model.key_qpos[i] = kq
+        model.key_ctrl[i] = 0.0
     return Scene(spec, model, with_gripper)
