@@ -300,3 +300,21 @@ def test_a_log_on_a_full_disk_still_gets_the_error_to_the_terminal(tmp_path: Pat
     code, said = _job(["inspect", str(trial)], log)
     assert code == 1 and said == f"error: {log}: {ENOSPC}\n"
     assert log.stat().st_size == 0
+
+
+@pytest.mark.parametrize("user_gl", [None, "egl"])
+def test_simulation_only_skips_the_opengl_backend_unless_the_user_chose_one(user_gl: str | None) -> None:
+    # In a fresh interpreter (this one has MuJoCo imported already): the robot commands call
+    # simulation_only() before their imports, so MuJoCo loads no OpenGL backend; a MUJOCO_GL the user
+    # set wins.
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "MUJOCO_GL"}
+    if user_gl is not None:
+        env["MUJOCO_GL"] = user_gl
+    code = ("from carefulness.cli.common import simulation_only; simulation_only(); import os, sys, mujoco; "
+            "print(os.environ['MUJOCO_GL'], hasattr(mujoco, 'GLContext'), 'glfw' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True).stdout
+    assert out.split() == (["disable", "False", "False"] if user_gl is None else ["egl", "True", "False"])

@@ -9,12 +9,13 @@ and :func:`carefulness.cli.main` turns it into the one line
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 from typing import Annotated, Any, Optional
 
 import typer
 
-__all__ = ["ConfigOpt", "JsonOpt", "SettingsOpt", "echo", "load_config", "write_json"]
+__all__ = ["ConfigOpt", "JsonOpt", "SettingsOpt", "echo", "load_config", "simulation_only", "write_json"]
 
 ConfigOpt = Annotated[
     Optional[Path],
@@ -25,6 +26,15 @@ SettingsOpt = Annotated[
     typer.Option("--settings", help="The config sections a job needs, as one JSON object (the workflow passes this)."),
 ]
 JsonOpt = Annotated[Path, typer.Option("--json", help="Where to write the benchmark's results (JSON).")]
+
+
+def simulation_only() -> None:
+    """Say, before MuJoCo is imported, that this command simulates but never renders.
+
+    MuJoCo then skips loading an OpenGL backend at import (about 70 ms of a
+    robot job's start-up here). A ``MUJOCO_GL`` the user set is left alone.
+    """
+    os.environ.setdefault("MUJOCO_GL", "disable")
 
 
 def load_config(config: Optional[Path], settings: Optional[str]) -> dict[str, Any]:

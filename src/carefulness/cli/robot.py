@@ -7,7 +7,7 @@ from typing import Annotated
 
 import typer
 
-from carefulness.cli.common import ConfigOpt, echo, load_config
+from carefulness.cli.common import ConfigOpt, echo, load_config, simulation_only
 
 __all__ = ["app"]
 
@@ -20,6 +20,7 @@ def demo(
     config: ConfigOpt = None,
 ) -> None:
     """One careful and one not-careful pick and place of a full cup, recorded for the Rerun viewer."""
+    simulation_only()
     from carefulness.config import get
     from carefulness.progress import progress
     from carefulness.record import RobotTrack, record_robot_runs

@@ -12,7 +12,7 @@ from typing import Annotated, Optional
 
 import typer
 
-from carefulness.cli.common import ConfigOpt, SettingsOpt, echo, load_config
+from carefulness.cli.common import ConfigOpt, SettingsOpt, echo, load_config, simulation_only
 
 __all__ = ["app"]
 
@@ -154,6 +154,7 @@ def robot(
     settings: SettingsOpt = None,
 ) -> None:
     """After each trial, the simulated iiwa picks and places the cup in the mode the classifier decided."""
+    simulation_only()
     from carefulness.pipeline.robot import robot_participant
 
     n = robot_participant(replay_dir, predictions, load_config(config, settings), rrd_dir, outcomes)
