@@ -39,3 +39,12 @@ def test_proxsuite_every_step_is_the_comparison(out):
 def test_the_json_carries_the_machine(out):
     m = out["machine"]
     assert m["cores"] >= 1 and m["packages"]["mujoco"] and len(m["load_average_start"]) == 3
+
+
+def test_the_fixed_state_baseline_repeats_the_same_work(out):
+    # the floor under the task's p99: the same step at one state, giving the same torques every call
+    r = out["rounds"][0]["fixed_state"]
+    assert r["same_answer_every_call"] and r["n_steps"] == 600
+    f = out["fixed_state"]
+    assert 0 < f["control_step_median_us"] <= f["control_step_p99_us"]
+    assert f["p99_over_median"] == pytest.approx(r["p99_over_median"])

@@ -10,7 +10,9 @@ Also: the same runs with every step handed to ProxSuite (the controller's
 ``box_first=False``: what the box-QP shortcut buys), a stress
 run with random step targets that drive joints onto their limits (the old
 bench), the cost of the liquid proxy (``mj_step`` with and without it, in the
-same task), and one Pinocchio ``rnea`` as a second baseline. Times in
+same task), one Pinocchio ``rnea`` as a second baseline, and the same step
+repeated at one fixed state (constant work: what is left of its tail is the
+machine's, the floor under the task's p99). Times in
 microseconds: medians and p99 over steps; repeated ``repeats`` times, the
 median of the repeats reported with their spread.
 """
@@ -111,6 +113,50 @@ def _closed_loop_random(n_steps: int, seed: int) -> dict[str, Any]:
     }
 
 
+def _fixed_state(n_steps: int) -> dict[str, Any]:
+    """The same control step at one fixed state, ``n_steps`` times: the tail of constant work here.
+
+    Careful mode, the arm at the ready pose, a target 2 cm off: every call
+    does the same arithmetic (the box QP's warm start is its own answer from
+    the call before). Between calls, one ``mj_step`` of the scene runs untimed
+    on a copy of the state, as in the loop, so the caches see what they see
+    there. Whatever spread these times have is the machine's (and the
+    interpreter's), not the controller's: the floor under the task's p99.
+    """
+    from carefulness.robot.dynamics import ArmDynamics
+    from carefulness.robot.modes import CAREFUL
+    from carefulness.robot.qp.controller import QPController, TaskTarget
+    from carefulness.robot.scene import build_scene
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        scene = build_scene()
+    m = scene.model
+    d = mujoco.MjData(m)
+    scene.reset(d)
+    d2 = mujoco.MjData(m)
+    dyn = ArmDynamics.from_scene(scene)
+    qa, va = scene.arm_qpos_adr, scene.arm_dof_adr
+    ctrl = QPController(dyn, CAREFUL, q_posture=d.qpos[qa].copy())
+    site = d.site(scene.tool_site)
+    target = TaskTarget(pos=site.xpos + np.array([0.02, 0.0, 0.0]), rot=site.xmat.reshape(3, 3).copy())
+    q, qd = d.qpos[qa].copy(), d.qvel[va].copy()
+    total = np.zeros(n_steps)
+    perf = time.perf_counter
+    taus = []
+    for k in range(n_steps):
+        t0 = perf()
+        out = ctrl.step(q, qd, target)
+        total[k] = (perf() - t0) * 1e6
+        if k in (1, n_steps - 1):  # after the first call, every answer is the same: constant work
+            taus.append(out.tau)
+        mujoco.mj_copyData(d2, m, d)
+        mujoco.mj_step(m, d2)
+    st = _stats(total)
+    return {"n_steps": n_steps, "control_step": st, "p99_over_median": st["p99_us"] / st["median_us"],
+            "same_answer_every_call": bool(np.array_equal(taus[0], taus[-1])), "status": out.status}
+
+
 def _pool(runs: list[dict[str, Any]], key: str, stat: str, fills: tuple[str, ...] = ("full", "empty")) -> float:
     """The median over runs of one per-run statistic (runs are weighted alike)."""
     return float(np.median([r[key][stat] for r in runs if r["fill"] in fills]))
@@ -125,7 +171,8 @@ def run(n_steps: int = 5000, seed: int = 0, repeats: int = 3) -> dict[str, Any]:
         fast = _task_runs(True)["runs"]
         proxsuite = _task_runs(False)["runs"]
         stress = _closed_loop_random(n_steps, seed + i)
-        rounds.append({"task": fast, "task_proxsuite_every_step": proxsuite, "stress_random_targets": stress})
+        rounds.append({"task": fast, "task_proxsuite_every_step": proxsuite, "stress_random_targets": stress,
+                       "fixed_state": _fixed_state(n_steps)})
     load1 = os.getloadavg()
 
     def summary(runs_key: str) -> dict[str, Any]:
@@ -170,6 +217,14 @@ def run(n_steps: int = 5000, seed: int = 0, repeats: int = 3) -> dict[str, Any]:
             "qp_median_us": float(np.median([s["qp"]["median_us"] for s in stress])),
             "baseline_rnea_us": float(np.median([s["baseline_rnea_us"] for s in stress])),
             "control_step_over_rnea": float(np.median([s["control_step_over_rnea"] for s in stress])),
+        },
+        "fixed_state": {
+            "what": "the same control step repeated at one state (constant work, an untimed mj_step between "
+                    "calls): the spread of this machine under the task's p99",
+            "control_step_median_us": float(np.median([r["fixed_state"]["control_step"]["median_us"] for r in rounds])),
+            "control_step_p99_us": float(np.median([r["fixed_state"]["control_step"]["p99_us"] for r in rounds])),
+            "p99_over_median": float(np.median([r["fixed_state"]["p99_over_median"] for r in rounds])),
+            "spread_over_repeats": [round(r["fixed_state"]["control_step"]["p99_us"], 3) for r in rounds],
         },
         "liquid": {
             "what": "median mj_step of the task with the full cup (20 liquid spheres) over the empty cup, same run",

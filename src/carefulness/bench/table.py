@@ -52,7 +52,11 @@ def _controller(d: dict[str, Any]) -> list[Row]:
          f"({_us(s['baseline_rnea_us'])})"),
         ("", "`mj_step` with the 20 liquid spheres (full cup), same task", "",
          f"{liq['mj_step_full_over_empty']:.2f}x the empty cup's"),
-    ]
+    ] + ([("", "the same step repeated at one state (constant work): this machine's tail",
+           f"median {_us(fx['control_step_median_us'])}, p99 {_us(fx['control_step_p99_us'])}",
+           f"p99 {fx['p99_over_median']:.2f}x its median; the task's p99 is "
+           f"{c['control_step_p99_us'] / c['control_step_median_us']:.2f}x its median")]
+         if (fx := d.get("fixed_state")) else [])
 
 
 def _ingest(d: dict[str, Any]) -> list[Row]:
