@@ -378,3 +378,26 @@ def test_record_never_imports_the_robot():
     code = ("import sys, carefulness.record; "
             "assert not [m for m in sys.modules if m.startswith('carefulness.robot')], sorted(sys.modules)")
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_many_recordings_in_one_process_leave_no_idle_threads(tmp_path: Path) -> None:
+    # Rerun keeps two threads (and about 1 MiB) per RecordingStream until its dropped streams are swept;
+    # the recorders sweep them, so a robot job recording hundreds of trials stays flat. Without the
+    # sweep, 40 recordings leave 80 idle threads behind.
+    import os
+
+    def threads() -> int:
+        return len(os.listdir(f"/proc/{os.getpid()}/task"))
+
+    if not os.path.isdir(f"/proc/{os.getpid()}/task"):
+        pytest.skip("needs Linux's /proc to count this process's threads")
+    steps = make_steps(40, optional=False)
+    record_trial(tmp_path / "warm.rrd", trial_key=KEY, steps=steps, decisions=DECISIONS, synthetic=True)
+    before = threads()
+    for i in range(40):
+        record_trial(tmp_path / f"t{i % 3}.rrd", trial_key=f"p01/red_cup/full/{i}", steps=steps,
+                     decisions=DECISIONS, synthetic=True)
+    record_robot_runs(tmp_path / "runs.rrd", {"careful": make_robot(10)}, application_id="carefulness:test")
+    assert threads() <= before + 4  # the last stream's own threads, at most
+    # and the files are whole: the sweep only releases streams already flushed and dropped
+    assert "/plots/x" in verify_rrd(tmp_path / "t0.rrd") and verify_rrd(tmp_path / "runs.rrd")

@@ -845,6 +845,23 @@ def _send_series(
     rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=stacked.reshape(-1)).partition(sizes))
 
 
+def _new_stream(application_id: str, recording_id: str) -> rr.RecordingStream:
+    """A recording stream without properties or a log-time timeline, once the earlier ones are released.
+
+    Rerun keeps two threads and about 1 MiB for every ``RecordingStream``
+    until it sweeps the dropped ones, which ``rr.init`` does and a bare
+    ``RecordingStream`` does not: a process writing 200 recordings held 400
+    idle threads and 100 to 200 MiB more. Sweeping first (what ``rr.init``
+    calls) keeps a robot job flat however many trials it records.
+    """
+    from rerun import bindings
+
+    bindings.flush_and_cleanup_orphaned_recordings()
+    rec = rr.RecordingStream(application_id, recording_id=recording_id, send_properties=False)
+    rec.set_log_time_enabled(False)
+    return rec
+
+
 def record_trial(
     path: str | Path,
     *,
@@ -909,10 +926,7 @@ def record_trial(
     t_end = max(t_motion, float(robot.t[-1] + robot.time_offset_s) if robot is not None and robot.t.size else 0.0)
 
     with atomic_path(path) as tmp:
-        rec = rr.RecordingStream(
-            TRIALS_APPLICATION_ID, recording_id=recording_id_for(trial_key), send_properties=False,
-        )
-        rec.set_log_time_enabled(False)
+        rec = _new_stream(TRIALS_APPLICATION_ID, recording_id_for(trial_key))
         rec.save(tmp, default_blueprint=trial_blueprint(robot=robot is not None) if embed_blueprint else None)
         rec.send_recording_name(title or trial_key)
 
@@ -1044,9 +1058,7 @@ def record_robot_runs(path: str | Path, runs: Mapping[str, RobotTrack], *, appli
     if bad:
         raise ValueError(f"record_robot_runs: run names {bad} are not plain entity names (letters, digits, _ -)")
     with atomic_path(path) as tmp:
-        rec = rr.RecordingStream(application_id, recording_id=recording_id_for(application_id),
-                                 send_properties=False)
-        rec.set_log_time_enabled(False)
+        rec = _new_stream(application_id, recording_id_for(application_id))
         rec.save(tmp, default_blueprint=_robot_runs_blueprint(application_id, names))
         rec.send_recording_name(f"robot: {', '.join(names)}")
         for name, track in runs.items():
