@@ -61,12 +61,12 @@ def _task_runs(box_first: bool) -> dict[str, Any]:
     return out
 
 
-def _closed_loop_random(n_steps: int, seed: int) -> dict[str, Any]:
-    """The stress run: random 8 cm step targets every 0.5 s around the ready pose (careful mode, empty
-    cup on the table); joints end up on their position and speed limits, so most steps need ProxSuite."""
+def _ready_controller() -> tuple[Any, mujoco.MjModel, mujoco.MjData, Any, Any]:
+    """(scene, model, data, dynamics, controller): the default workcell (empty cup on the table) reset
+    to its ready pose, and a careful-mode controller holding that posture."""
     from carefulness.robot.dynamics import ArmDynamics
     from carefulness.robot.modes import CAREFUL
-    from carefulness.robot.qp.controller import BOX_QP, UNCONSTRAINED, QPController, TaskTarget
+    from carefulness.robot.qp.controller import QPController
     from carefulness.robot.scene import build_scene
 
     with warnings.catch_warnings():
@@ -76,8 +76,17 @@ def _closed_loop_random(n_steps: int, seed: int) -> dict[str, Any]:
     d = mujoco.MjData(m)
     scene.reset(d)
     dyn = ArmDynamics.from_scene(scene)
+    ctrl = QPController(dyn, CAREFUL, q_posture=d.qpos[scene.arm_qpos_adr].copy())
+    return scene, m, d, dyn, ctrl
+
+
+def _closed_loop_random(n_steps: int, seed: int) -> dict[str, Any]:
+    """The stress run: random 8 cm step targets every 0.5 s around the ready pose (careful mode, empty
+    cup on the table); joints end up on their position and speed limits, so most steps need ProxSuite."""
+    from carefulness.robot.qp.controller import BOX_QP, UNCONSTRAINED, TaskTarget
+
+    scene, m, d, dyn, ctrl = _ready_controller()
     qa, va, act = scene.arm_qpos_adr, scene.arm_dof_adr, scene.arm_actuators
-    ctrl = QPController(dyn, CAREFUL, q_posture=d.qpos[qa].copy())
     rng = np.random.default_rng(seed)
     p0 = d.site(scene.tool_site).xpos.copy()
     R0 = d.site(scene.tool_site).xmat.reshape(3, 3).copy()
@@ -123,21 +132,11 @@ def _fixed_state(n_steps: int) -> dict[str, Any]:
     there. Whatever spread these times have is the machine's (and the
     interpreter's), not the controller's: the floor under the task's p99.
     """
-    from carefulness.robot.dynamics import ArmDynamics
-    from carefulness.robot.modes import CAREFUL
-    from carefulness.robot.qp.controller import QPController, TaskTarget
-    from carefulness.robot.scene import build_scene
+    from carefulness.robot.qp.controller import TaskTarget
 
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        scene = build_scene()
-    m = scene.model
-    d = mujoco.MjData(m)
-    scene.reset(d)
+    scene, m, d, _, ctrl = _ready_controller()
     d2 = mujoco.MjData(m)
-    dyn = ArmDynamics.from_scene(scene)
     qa, va = scene.arm_qpos_adr, scene.arm_dof_adr
-    ctrl = QPController(dyn, CAREFUL, q_posture=d.qpos[qa].copy())
     site = d.site(scene.tool_site)
     target = TaskTarget(pos=site.xpos + np.array([0.02, 0.0, 0.0]), rot=site.xmat.reshape(3, 3).copy())
     q, qd = d.qpos[qa].copy(), d.qvel[va].copy()
