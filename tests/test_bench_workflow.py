@@ -31,3 +31,38 @@ def test_per_rule_sums_the_benchmark_files(tmp_path):
     (b / "fit.tsv").write_text(head + "2.0\t0:00:02\t1\t1\t1\t1\t0\t0\t50\t1.0\n", encoding="utf-8")
     out = per_rule_times(b)
     assert out == {"fit": {"jobs": 1, "wall_s": 2.0, "cpu_s": 1.0}, "robot": {"jobs": 2, "wall_s": 15.0, "cpu_s": 12.5}}
+
+
+def test_robot_trials_counts_the_rows_of_the_robot_tables(tmp_path):
+    import polars as pl
+
+    from carefulness.bench.workflow import robot_trials
+
+    (tmp_path / "robot").mkdir()
+    pl.DataFrame({"trial": ["a", "b", "c"]}).write_parquet(tmp_path / "robot" / "p01.parquet")
+    pl.DataFrame({"trial": ["d"]}).write_parquet(tmp_path / "robot" / "p02.parquet")
+    (tmp_path / "robot" / "notes.txt").write_text("not a table", encoding="utf-8")
+    assert robot_trials(tmp_path) == 4
+    assert robot_trials(tmp_path / "nothing") == 0
+
+
+def test_the_ratio_to_a_baseline_is_per_trial_and_none_without_trials():
+    from carefulness.bench.workflow import over_baseline
+
+    now = {"clean_s": 80.0, "robot_per_trial_s": {"wall": 0.3, "cpu": 0.28}}
+    before = {"clean_s": 70.0, "robot_per_trial_s": {"wall": 0.45, "cpu": 0.4}}
+    out = over_baseline(now, before)
+    assert out["robot_per_trial_over_baseline"] == {"wall": 0.667, "cpu": 0.7}
+    assert out["clean_over_baseline"] == round(80 / 70, 3)
+    none = over_baseline(now, {"clean_s": 70.0, "robot_per_trial_s": {"wall": None, "cpu": None}})
+    assert none["robot_per_trial_over_baseline"] == {"wall": None, "cpu": None}
+
+
+def test_a_baseline_without_its_environment_is_refused_with_what_to_do(tmp_path):
+    import pytest
+
+    from carefulness.bench.workflow import run
+    from carefulness.errors import CarefulnessError
+
+    with pytest.raises(CarefulnessError, match=r"no \.venv/bin/snakemake; run `\./run workflow --help` there"):
+        run(repo=REPO, scales=(1,), baseline=tmp_path)

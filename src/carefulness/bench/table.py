@@ -121,6 +121,17 @@ def _workflow(d: dict[str, Any]) -> list[Row]:
             f"jobs {s['job_wall_s']:.0f} s wall / {s['job_cpu_s']:.0f} s CPU, robot {robot['wall_s']:.0f} / "
             f"{robot['cpu_s']:.0f} s",
         ))
+        base = d.get("baseline", {}).get("scales", {}).get(k)
+        if base and "robot_per_trial_s" in s:
+            per, bper, r = s["robot_per_trial_s"], base["robot_per_trial_s"], s["robot_per_trial_over_baseline"]
+            rows.append((
+                "", f"robot stage per trial at {k}x ({s['robot_trials']} trials; the baseline read "
+                f"{base['robot_trials']} of the same logs)",
+                f"{per['wall']:.3f} s wall, {per['cpu']:.3f} s CPU",
+                f"{r['wall']:.2f}x (wall) and {r['cpu']:.2f}x (CPU) commit `{d['baseline']['commit']}`'s "
+                f"({bper['wall']:.3f} s, {bper['cpu']:.3f} s), run just before; its clean run "
+                f"{base['clean_s']:.0f} s",
+            ))
     return rows
 
 

@@ -7,6 +7,15 @@ stays the original participants), runs snakemake from an empty results folder,
 then again with nothing to do, and reads the per-rule ``benchmark:`` files
 (wall and CPU seconds per job, summed per rule). Needs the ``snakemake`` of
 this environment; run from the repository.
+
+``baseline=<checkout>`` also runs another checkout of the project (an earlier
+commit, with its own ``.venv`` made by its ``./run``) on the same scaled logs,
+in the same session, at the scales of ``baseline_scales``: its clean run
+first, then this checkout's, so both meet the same machine. The robot stage's
+cost per trial (its jobs' summed wall and CPU seconds over the trials in
+``results/robot/*.parquet``) is reported for both and as a ratio: a claim
+such as "the robot stage at a third of its cost" is then a measurement of
+one machine, not a comparison of figures taken on different days.
 """
 
 from __future__ import annotations
@@ -24,7 +33,7 @@ from typing import Any
 
 from carefulness.errors import CarefulnessError
 
-__all__ = ["per_rule_times", "run", "scaled_cohort"]
+__all__ = ["over_baseline", "per_rule_times", "robot_trials", "run", "scaled_cohort"]
 
 
 def scaled_cohort(src: Path, dst: Path, scale: int) -> int:
@@ -61,8 +70,21 @@ def per_rule_times(benchmarks: Path) -> dict[str, dict[str, float]]:
     return {k: {kk: round(vv, 2) for kk, vv in v.items()} for k, v in sorted(out.items())}
 
 
-def _snakemake(repo: Path, logs: Path, results: Path, cores: int) -> tuple[float, subprocess.CompletedProcess]:
-    bin_dir = Path(sys.executable).parent
+def robot_trials(results: Path) -> int:
+    """Trials the robot stage handled: the rows of ``results/robot/*.parquet`` (one per trial)."""
+    import pyarrow.parquet as pq
+
+    return sum(pq.ParquetFile(f).metadata.num_rows for f in sorted((results / "robot").glob("*.parquet")))
+
+
+def _git_commit(repo: Path) -> str:
+    proc = subprocess.run(["git", "-C", str(repo), "rev-parse", "--short", "HEAD"], capture_output=True, text=True)
+    return proc.stdout.strip() if proc.returncode == 0 else "unknown"
+
+
+def _snakemake(repo: Path, logs: Path, results: Path, cores: int,
+               bin_dir: Path | None = None) -> tuple[float, subprocess.CompletedProcess]:
+    bin_dir = bin_dir or Path(sys.executable).parent
     env = dict(os.environ)
     env["PATH"] = f"{bin_dir}{os.pathsep}{env.get('PATH', '')}"
     cmd = [str(bin_dir / "snakemake"), "--cores", str(cores), "--nolock", "--quiet", "--directory", str(repo),
@@ -72,36 +94,80 @@ def _snakemake(repo: Path, logs: Path, results: Path, cores: int) -> tuple[float
     return time.perf_counter() - t0, proc
 
 
+def over_baseline(current: dict[str, Any], baseline: dict[str, Any]) -> dict[str, Any]:
+    """This checkout's robot stage per trial (wall and CPU) and clean run over the baseline's, same scale."""
+    def ratio(a: float | None, b: float | None) -> float | None:
+        return round(a / b, 3) if a and b else None
+
+    return {"robot_per_trial_over_baseline": {key: ratio(current["robot_per_trial_s"][key],
+                                                         baseline["robot_per_trial_s"][key])
+                                              for key in ("wall", "cpu")},
+            "clean_over_baseline": ratio(current["clean_s"], baseline["clean_s"])}
+
+
+def _clean_and_noop(repo: Path, logs: Path, results: Path, cores: int, bin_dir: Path | None,
+                    what: str) -> dict[str, Any]:
+    """One clean run and one no-op rerun of ``repo``'s workflow on ``logs``, with the per-rule split."""
+    load0 = os.getloadavg()
+    clean_s, proc = _snakemake(repo, logs, results, cores, bin_dir)
+    if proc.returncode != 0:
+        raise CarefulnessError(f"{repo}: the workflow failed ({what}): {proc.stderr[-2000:]}")
+    noop_s, proc = _snakemake(repo, logs, results, cores, bin_dir)
+    if proc.returncode != 0:
+        raise CarefulnessError(f"{repo}: the no-op rerun failed ({what}): {proc.stderr[-2000:]}")
+    rules = per_rule_times(results / "benchmarks")
+    robot = rules.get("robot", {"wall_s": 0.0, "cpu_s": 0.0})
+    n_robot = robot_trials(results)
+    return {
+        "clean_s": round(clean_s, 1), "noop_s": round(noop_s, 2),
+        "job_wall_s": round(sum(r["wall_s"] for r in rules.values()), 1),
+        "job_cpu_s": round(sum(r["cpu_s"] for r in rules.values()), 1),
+        "robot_trials": n_robot,
+        "robot_per_trial_s": {"wall": round(robot["wall_s"] / n_robot, 4) if n_robot else None,
+                              "cpu": round(robot["cpu_s"] / n_robot, 4) if n_robot else None},
+        "per_rule": rules, "load_average_start": [round(x, 2) for x in load0],
+        "load_average_end": [round(x, 2) for x in os.getloadavg()],
+    }
+
+
 def run(repo: Path | None = None, scales: tuple[int, ...] = (1, 4), cores: int = 2,
-        scratch: Path | None = None, keep: Path | None = None) -> dict[str, Any]:
+        scratch: Path | None = None, keep: Path | None = None, baseline: Path | None = None,
+        baseline_scales: tuple[int, ...] = (1,)) -> dict[str, Any]:
     """Clean-run and no-op wall time [s] per cohort scale, with the per-rule split (see the module doc);
-    ``keep``: a folder to move each scale's results folder into (``<keep>/x<k>``), e.g. to compare outputs."""
+    ``keep``: a folder to move each scale's results folder into (``<keep>/x<k>``), e.g. to compare outputs;
+    ``baseline``: another checkout (with its ``.venv``) run on the same logs at ``baseline_scales``."""
     repo = Path(repo or Path.cwd()).resolve()
     if not (repo / "workflow" / "Snakefile").is_file():
         raise CarefulnessError(f"{repo}: no Snakefile here; run the workflow bench from the repository")
+    base_bin = None
+    if baseline is not None:
+        baseline = Path(baseline).resolve()
+        base_bin = baseline / ".venv" / "bin"
+        if not (base_bin / "snakemake").is_file():
+            raise CarefulnessError(f"{baseline}: no .venv/bin/snakemake; run `./run workflow --help` there first "
+                                   "to install that checkout's environment")
+        if not any((baseline / p).is_file() for p in ("workflow/Snakefile", "Snakefile")):
+            raise CarefulnessError(f"{baseline}: not a checkout of the project (no Snakefile)")
     out: dict[str, Any] = {"what": "wall time of the workflow from an empty results folder and of a no-op rerun, "
                                    "per cohort scale (every participant k times), with the per-rule job time",
-                           "cores": cores, "scales": {}}
+                           "cores": cores, "commit": _git_commit(repo), "scales": {}}
+    if baseline is not None:
+        out["baseline"] = {"what": "another checkout's workflow on the same logs, run in the same session just "
+                                   "before this one's", "commit": _git_commit(baseline), "scales": {}}
     with tempfile.TemporaryDirectory(dir=scratch) as tmp:
         for k in scales:
             base = Path(tmp) / f"x{k}"
             logs, results = base / "logs", base / "results"
             n = scaled_cohort(repo / "logs", logs, k)
-            load0 = os.getloadavg()
-            clean_s, proc = _snakemake(repo, logs, results, cores)
-            if proc.returncode != 0:
-                raise CarefulnessError(f"{repo}: the workflow failed at scale {k}: {proc.stderr[-2000:]}")
-            noop_s, proc = _snakemake(repo, logs, results, cores)
-            if proc.returncode != 0:
-                raise CarefulnessError(f"{repo}: the no-op rerun failed at scale {k}: {proc.stderr[-2000:]}")
-            rules = per_rule_times(results / "benchmarks")
-            out["scales"][str(k)] = {
-                "participants": n, "clean_s": round(clean_s, 1), "noop_s": round(noop_s, 2),
-                "job_wall_s": round(sum(r["wall_s"] for r in rules.values()), 1),
-                "job_cpu_s": round(sum(r["cpu_s"] for r in rules.values()), 1),
-                "per_rule": rules, "load_average_start": [round(x, 2) for x in load0],
-                "load_average_end": [round(x, 2) for x in os.getloadavg()],
-            }
+            if baseline is not None and k in baseline_scales:
+                b = _clean_and_noop(baseline, logs, base / "baseline-results", cores, base_bin,
+                                    f"baseline at scale {k}")
+                out["baseline"]["scales"][str(k)] = {"participants": n, **b}
+                shutil.rmtree(base / "baseline-results")
+            out["scales"][str(k)] = s = {"participants": n, **_clean_and_noop(repo, logs, results, cores, None,
+                                                                               f"scale {k}")}
+            if baseline is not None and k in baseline_scales:
+                s.update(over_baseline(s, out["baseline"]["scales"][str(k)]))
             if keep is not None:
                 Path(keep).mkdir(parents=True, exist_ok=True)
                 shutil.move(str(results), str(Path(keep) / f"x{k}"))

@@ -146,11 +146,18 @@ def workflow(
         "--scale", help="Cohort scales to time (repeat): every participant k times. Default: 1 and 4.")] = None,
     cores: Annotated[int, typer.Option(help="Cores snakemake may use.")] = 2,
     keep: Annotated[Optional[Path], typer.Option(help="Move each scale's results folder here (<keep>/x<k>).")] = None,
+    baseline: Annotated[Optional[Path], typer.Option(
+        "--baseline", help="Another checkout of the project (e.g. `git worktree add ../before <commit>`, with its "
+                           ".venv made by its ./run) to run on the same logs just before this one, for the robot "
+                           "stage's cost per trial as a ratio measured on one machine.")] = None,
+    baseline_scale: Annotated[Optional[list[int]], typer.Option(
+        "--baseline-scale", help="Scales at which the baseline runs (repeat). Default: 1.")] = None,
 ) -> None:
     """The whole workflow from an empty results folder, and a no-op rerun, per cohort scale (run in the repository)."""
     from carefulness.bench.workflow import run
 
-    _done(run(scales=tuple(scale or (1, 4)), cores=cores, keep=keep), json_out)
+    _done(run(scales=tuple(scale or (1, 4)), cores=cores, keep=keep, baseline=baseline,
+              baseline_scales=tuple(baseline_scale or (1,))), json_out)
 
 
 @app.command("table")
