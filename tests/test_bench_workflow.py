@@ -66,3 +66,21 @@ def test_a_baseline_without_its_environment_is_refused_with_what_to_do(tmp_path)
 
     with pytest.raises(CarefulnessError, match=r"no \.venv/bin/snakemake; run `\./run workflow --help` there"):
         run(repo=REPO, scales=(1,), baseline=tmp_path)
+
+
+def test_the_whole_run_cpu_counts_what_a_finished_child_and_its_own_child_used():
+    import subprocess
+    import sys
+
+    from carefulness.bench.workflow import _children_cpu_s
+
+    # A child that starts a grandchild burning CPU, waits for it, and prints the grandchild's own count.
+    code = ("import resource, subprocess, sys; "
+            "subprocess.run([sys.executable, '-c', 'sum(i * i for i in range(3_000_000))'], check=True); "
+            "ru = resource.getrusage(resource.RUSAGE_CHILDREN); print(ru.ru_utime + ru.ru_stime)")
+    before = _children_cpu_s()
+    grandchild = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                                      check=True).stdout)
+    used = _children_cpu_s() - before
+    assert grandchild > 0.05
+    assert used >= grandchild - 1e-3

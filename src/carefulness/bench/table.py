@@ -117,8 +117,9 @@ def _workflow(d: dict[str, Any]) -> list[Row]:
         rows.append((
             "`workflow`" if not rows else "",
             f"clean run, {k}x the bundled cohort ({s['participants']} participants), {d['cores']} cores",
-            f"{s['clean_s']:.0f} s; no-op {s['noop_s']:.1f} s",
-            f"jobs {s['job_wall_s']:.0f} s wall / {s['job_cpu_s']:.0f} s CPU, robot {robot['wall_s']:.0f} / "
+            f"{s['clean_s']:.0f} s" + (f" ({s['clean_cpu_s']:.0f} s of CPU in all)" if "clean_cpu_s" in s else "")
+            + f"; no-op {s['noop_s']:.1f} s",
+            f"jobs {s['job_wall_s']:.0f} s wall / {s['job_cpu_s']:.0f} s CPU (sampled), robot {robot['wall_s']:.0f} / "
             f"{robot['cpu_s']:.0f} s",
         ))
         base = d.get("baseline", {}).get("scales", {}).get(k)
@@ -127,7 +128,7 @@ def _workflow(d: dict[str, Any]) -> list[Row]:
             rows.append((
                 "", f"robot stage per trial at {k}x ({s['robot_trials']} trials; the baseline read "
                 f"{base['robot_trials']} of the same logs)",
-                f"{per['wall']:.3f} s wall, {per['cpu']:.3f} s CPU",
+                f"{per['wall']:.3f} s wall, {per['cpu']:.3f} s CPU (sampled)",
                 f"{r['wall']:.2f}x (wall) and {r['cpu']:.2f}x (CPU) commit `{d['baseline']['commit']}`'s "
                 f"({bper['wall']:.3f} s, {bper['cpu']:.3f} s), run just before; its clean run "
                 f"{base['clean_s']:.0f} s",

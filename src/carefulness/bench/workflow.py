@@ -5,8 +5,14 @@ scale k every participant folder appears k times, the copies under new ids
 ``<participant>x<i>``: the same trials, more participants; the training split
 stays the original participants), runs snakemake from an empty results folder,
 then again with nothing to do, and reads the per-rule ``benchmark:`` files
-(wall and CPU seconds per job, summed per rule). Needs the ``snakemake`` of
-this environment; run from the repository.
+(wall and CPU seconds per job, summed per rule), and the CPU time of the
+whole clean run as the kernel counts it for finished child processes
+(``clean_cpu_s``: snakemake and every job, exact). The per-rule CPU seconds
+are snakemake's samples: every second for a job's first 30 s, then every
+30 s, so what a job uses after its last sample is not counted (a lower
+bound, short by up to a second for a short job and by up to 30 s for a
+long one); the wall seconds are exact. Needs the ``snakemake`` of this
+environment; run from the repository.
 
 ``baseline=<checkout>`` also runs another checkout of the project (an earlier
 commit, with its own ``.venv`` made by its ``./run``) on the same scaled logs,
@@ -22,6 +28,7 @@ from __future__ import annotations
 
 import csv
 import os
+import resource
 import shutil
 import subprocess
 import sys
@@ -94,6 +101,13 @@ def _snakemake(repo: Path, logs: Path, results: Path, cores: int,
     return time.perf_counter() - t0, proc
 
 
+def _children_cpu_s() -> float:
+    """CPU seconds [user + system] of every finished child process of this one and of their descendants
+    (the kernel's count, exact: what snakemake and all its jobs used once the run has ended)."""
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
 def over_baseline(current: dict[str, Any], baseline: dict[str, Any]) -> dict[str, Any]:
     """This checkout's robot stage per trial (wall and CPU) and clean run over the baseline's, same scale."""
     def ratio(a: float | None, b: float | None) -> float | None:
@@ -109,7 +123,9 @@ def _clean_and_noop(repo: Path, logs: Path, results: Path, cores: int, bin_dir: 
                     what: str) -> dict[str, Any]:
     """One clean run and one no-op rerun of ``repo``'s workflow on ``logs``, with the per-rule split."""
     load0 = os.getloadavg()
+    cpu0 = _children_cpu_s()
     clean_s, proc = _snakemake(repo, logs, results, cores, bin_dir)
+    clean_cpu_s = _children_cpu_s() - cpu0
     if proc.returncode != 0:
         raise CarefulnessError(f"{repo}: the workflow failed ({what}): {proc.stderr[-2000:]}")
     noop_s, proc = _snakemake(repo, logs, results, cores, bin_dir)
@@ -119,7 +135,7 @@ def _clean_and_noop(repo: Path, logs: Path, results: Path, cores: int, bin_dir: 
     robot = rules.get("robot", {"wall_s": 0.0, "cpu_s": 0.0})
     n_robot = robot_trials(results)
     return {
-        "clean_s": round(clean_s, 1), "noop_s": round(noop_s, 2),
+        "clean_s": round(clean_s, 1), "clean_cpu_s": round(clean_cpu_s, 1), "noop_s": round(noop_s, 2),
         "job_wall_s": round(sum(r["wall_s"] for r in rules.values()), 1),
         "job_cpu_s": round(sum(r["cpu_s"] for r in rules.values()), 1),
         "robot_trials": n_robot,
