@@ -8,6 +8,7 @@ must agree within :data:`carefulness.bench.outcomes.TOLERANCES`.
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import polars as pl
@@ -33,14 +34,17 @@ def _read(path: Path) -> pl.DataFrame:
 @pytest.fixture(scope="module")
 def after(tmp_path_factory) -> Path:
     cfg = yaml.safe_load((REPO / "workflow" / "config.yaml").read_text(encoding="utf-8"))["robot"]
-    modes, task = modes_from_config(cfg), TaskParams.from_config(cfg)
+    # The task of the day the fixture was made (its grasp 5.5 cm above the cup's base, a 0.2 s reorient
+    # pause): the comparison is of the code, not of the task, which has changed since.
+    modes = modes_from_config(cfg)
+    task = dataclasses.replace(TaskParams.from_config(cfg), grasp_height=0.055, reorient_time=0.2)
     place = (*cfg["place"], SHELF_TOP_Z)
     rows = []
     for r in _read(BEFORE).iter_rows(named=True):
         res = simulate_pick_place(modes[r["mode"]], FILL_LEVELS[r["condition"]], (r["cup_x"], r["cup_y"], TABLE_TOP_Z),
                                   place, task_params=task, record_every=cfg["record_every"], with_track=False)
         s = res.summary()
-        rows.append({**{k: r[k] for k in (*KEY, "mode")}, **{k: s[k] for k in ROBOT_OUTCOME_FIELDS}})
+        rows.append({**{k: r[k] for k in (*KEY, "mode")}, **{k: s[k] for k in ROBOT_OUTCOME_FIELDS if k in r}})
     out = tmp_path_factory.mktemp("outcomes") / "after.csv"
     pl.DataFrame(rows).write_csv(out)
     return out
@@ -69,6 +73,12 @@ def test_a_changed_outcome_fails_the_comparison(tmp_path, after):
     assert any("cup_error_m" in f and "> 0.03" in f for f in compare(BEFORE, tmp_path / "one.csv")["failures"])
     df.with_columns(pl.lit("careful").alias("mode")).write_csv(tmp_path / "mode.csv")
     assert any("mode" in f for f in compare(BEFORE, tmp_path / "mode.csv")["failures"])
+    touched = df.with_columns(pl.lit(0).alias("env_contact_steps"))
+    touched.write_csv(tmp_path / "clean.csv")
+    touched.with_columns(pl.when(pl.int_range(pl.len()) == 2).then(7).otherwise(0).alias("env_contact_steps")) \
+        .write_csv(tmp_path / "touched.csv")
+    assert compare(tmp_path / "clean.csv", tmp_path / "clean.csv")["ok"]
+    assert any("touched the furniture" in f for f in compare(tmp_path / "clean.csv", tmp_path / "touched.csv")["failures"])
     df.head(3).write_csv(tmp_path / "short.csv")
     with pytest.raises(CarefulnessError, match="same trials"):
         compare(BEFORE, tmp_path / "short.csv")

@@ -99,7 +99,7 @@ def test_summary_from_the_report_tables(report, tiny_replay, tiny_folds, tmp_pat
     outcomes = pl.DataFrame({"condition": ["empty", "full"], "mode": ["not_careful", "careful"],
                              "spilled_fraction": [0.0, 0.0], "n_spilled": [0, 0], "completion_time_s": [4.0, 5.5],
                              "peak_cup_tilt_deg": [10.0, 1.0], "placed": [True, True], "n_fallbacks": [0, 0],
-                             "torque_violations": [0, 0]})
+                             "torque_violations": [0, 0], "env_contact_steps": [0, 0]})
     write_csv(tables.outcome_table(outcomes), rep / "outcomes.csv")
     reports.fig2(tiny_folds["res"] / "trial_summary.parquet", tiny_folds["cfg"], rep / "figures" / "fig2",
                  rep / "fig2_duration_speed.csv")

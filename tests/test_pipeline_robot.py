@@ -73,6 +73,7 @@ def test_robot_participant_handles_each_trial_as_decided(tmp_path: Path, cfg) ->
     assert out["robot_start_s"].to_list() == [pytest.approx(0.08), pytest.approx(0.75)]
     assert (out["completion_time_s"] > 0).all()
     assert out["torque_violations"].to_list() == [0, 0] and out["placed"].all()
+    assert out["env_contact_steps"].to_list() == [0, 0]  # the robot never touched the table or the shelf
     assert out.filter(pl.col("condition") == "empty")["n_spheres"][0] == 0
     assert out.filter(pl.col("condition") == "full")["spilled_fraction"][0] == 0.0  # careful never spills
     # the empty trial ended 0.5 m off: its cup is clipped to the edge of the pick region

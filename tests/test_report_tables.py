@@ -153,6 +153,7 @@ def test_outcome_table_matches_per_trial_records():
             "placed": rng.random(n) > 0.1,
             "n_fallbacks": rng.integers(0, 2, n),
             "torque_violations": np.zeros(n, dtype=np.int64),
+            "env_contact_steps": rng.choice([0, 0, 0, 12], n),
         }
     )
     table = tables.outcome_table(recs)
@@ -164,6 +165,7 @@ def test_outcome_table_matches_per_trial_records():
         assert row["frac_trials_spilling"] == round(float((g["n_spilled"] > 0).mean()), 4)
         assert row["mean_completion_time_s"] == round(float(g["completion_time_s"].mean()), 4)
         assert row["qp_fallbacks"] == int(g["n_fallbacks"].sum())
+        assert row["trials_touching_furniture"] == int((g["env_contact_steps"] > 0).sum())
     md = tables.outcome_markdown(table, synthetic=True)
     assert "SYNTHETIC" in md and md.count("\n| ") == table.height + 1
 

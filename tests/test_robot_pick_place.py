@@ -1,5 +1,6 @@
 """robot/pick_place.py: one simulated pick and place, both modes, with the liquid proxy."""
 
+import dataclasses
 import subprocess
 import sys
 
@@ -95,6 +96,27 @@ def test_careful_full_cup_spills_nothing_across_the_pick_region(dx, dy):
     cup = (DEFAULT_CUP_POS[0] + dx, DEFAULT_CUP_POS[1] + dy, DEFAULT_CUP_POS[2])
     r = run("careful", "full", cup, with_track=False)
     assert r.placed and r.n_spilled == 0, r.summary()
+    assert r.env_contact_steps == 0, r.summary()  # the wrist stays off the table
+
+
+@pytest.mark.parametrize("dx", [-0.05, 0.0, 0.05])
+@pytest.mark.parametrize("dy", [-0.05, 0.0, 0.05])
+def test_careless_empty_cup_is_placed_without_touching_the_furniture_across_the_pick_region(dx, dy):
+    # The light empty cup with the free orientation of the careless mode: the gripper must come upright
+    # before it opens, or its fingers drag the cup over as it withdraws.
+    cup = (DEFAULT_CUP_POS[0] + dx, DEFAULT_CUP_POS[1] + dy, DEFAULT_CUP_POS[2])
+    r = run("not_careful", "empty", cup, with_track=False)
+    assert r.placed and r.cup_settled and r.cup_final_tilt_deg < 5.0, r.summary()
+    assert r.env_contact_steps == 0, r.summary()
+
+
+def test_a_wrist_level_with_a_low_grasp_presses_on_the_table_and_is_counted():
+    # The collision cover's flange sphere (6 cm) reaches below a grasp 5.5 cm above the table's top.
+    low = dataclasses.replace(TASK, grasp_height=0.055)
+    cup = (DEFAULT_CUP_POS[0] + 0.05, DEFAULT_CUP_POS[1], DEFAULT_CUP_POS[2])
+    r = simulate_pick_place(CAREFUL, 0.0, cup, DEFAULT_PLACE_POS, task_params=low, with_track=False)
+    assert r.env_contact_steps >= 10, r.summary()
+    assert r.summary()["env_contact_steps"] == r.env_contact_steps
 
 
 def test_a_run_does_not_depend_on_earlier_runs():

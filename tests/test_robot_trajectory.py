@@ -63,10 +63,10 @@ def test_task_params_from_bad_config_name_the_key():
 
 
 def test_default_pick_and_place_lasts_as_documented():
-    # TaskParams' docstring: about 3.6 s not careful, 4.7 s careful, from the ready pose.
+    # TaskParams' docstring: about 3.7 s not careful, 4.9 s careful, from the ready pose.
     cup, place = np.array(DEFAULT_CUP_POS), np.array(DEFAULT_PLACE_POS)
-    assert pick_and_place(READY_POS, cup, place, GRASP_ROT, NOT_CAREFUL).duration == pytest.approx(3.6, abs=0.05)
-    assert pick_and_place(READY_POS, cup, place, GRASP_ROT, CAREFUL).duration == pytest.approx(4.7, abs=0.05)
+    assert pick_and_place(READY_POS, cup, place, GRASP_ROT, NOT_CAREFUL).duration == pytest.approx(3.7, abs=0.05)
+    assert pick_and_place(READY_POS, cup, place, GRASP_ROT, CAREFUL).duration == pytest.approx(4.9, abs=0.05)
 
 
 def test_pick_and_place_sequence():

@@ -265,8 +265,11 @@ robot:
     min_duration: 0.3
     # Pause while the gripper closes or opens [s].
     grip_time: 0.25
-    # Grasp point above the cup's base [m].
-    grasp_height: 0.055
+    # Grasp point above the cup's base [m]. In the side grasp the wrist is
+    # level with it and the arm's collision cover reaches 6 cm below the
+    # wrist: keep it above the table (robot_outcomes counts the trials in
+    # which the robot touched the table or the shelf).
+    grasp_height: 0.075
     # Stand-off behind the cup (along -x) before moving in, and after
     # releasing it [m].
     approach_offset: 0.14
@@ -276,7 +279,7 @@ robot:
     place_clearance: 0.004
     # Pause above the place, tool held still in the grasp orientation, that
     # brings the cup upright before it is lowered [s].
-    reorient_time: 0.2
+    reorient_time: 0.4
     # Mean speed of the move in around the cup [m/s] (a fast move in lets the
     # closing fingers push the cup away).
     fine_speed: 0.25

@@ -174,6 +174,7 @@ ROBOT_OUTCOME_FIELDS: tuple[str, ...] = (
     "qp_iterations_max",
     "n_fallbacks",
     "torque_violations",
+    "env_contact_steps",
 )
 
 

@@ -88,6 +88,13 @@ def compare(before: Path, after: Path) -> dict[str, Any]:
         if d.size and d.max() > CAPS[col]:
             i = int(d.argmax())
             out["failures"].append(f"{col}: {d.max():.4g} > {CAPS[col]} at {'/'.join(keys[i])}")
+    # Only when both tables have the column (it was added after the speed work's "before" table): a change of the
+    # code must not make the robot touch the table or the shelf.
+    if all("env_contact_steps" in next(iter(t.values())) for t in (a, b)):
+        touched = [k for k in keys if (a[k]["env_contact_steps"] > 0) != (b[k]["env_contact_steps"] > 0)]
+        if touched:
+            out["failures"].append(f"whether the robot touched the furniture differs in {len(touched)} trials, "
+                                   f"e.g. {'/'.join(touched[0])}")
     changed = [k for k in keys if a[k]["n_spilled"] != b[k]["n_spilled"] or a[k]["placed"] != b[k]["placed"]]
     out["spill_or_placed_changed"] = ["/".join(k) for k in changed]
     if len(changed) > MAX_SPILL_CHANGES:

@@ -163,6 +163,7 @@ def outcome_table(outcomes: pl.DataFrame) -> pl.DataFrame:
             pl.col("placed").mean().round(4).alias("frac_placed"),
             pl.col("n_fallbacks").sum().alias("qp_fallbacks"),
             pl.col("torque_violations").sum().alias("torque_violations"),
+            (pl.col("env_contact_steps") > 0).sum().alias("trials_touching_furniture"),
         )
         .sort(["condition", "mode"])
     )
@@ -173,13 +174,13 @@ def outcome_markdown(table: pl.DataFrame, synthetic: bool) -> str:
     if synthetic:
         md += ["**Data: the SYNTHETIC demo cohort, not real captures.**", ""]
     md += ["| cup | robot mode | trials | mean spilled fraction | trials spilling | mean completion [s] | "
-           "mean peak tilt [deg] | placed | QP fallbacks | torque violations |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
+           "mean peak tilt [deg] | placed | QP fallbacks | torque violations | robot touched the furniture |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in table.iter_rows(named=True):
         md.append(
             f"| {r['condition']} | {r['mode'].replace('_', ' ')} | {r['n_trials']} | {r['mean_spilled_fraction']:.3f} | "
             f"{r['frac_trials_spilling']:.2f} | {r['mean_completion_time_s']:.2f} | {r['mean_peak_cup_tilt_deg']:.1f} | "
-            f"{r['frac_placed']:.2f} | {r['qp_fallbacks']} | {r['torque_violations']} |"
+            f"{r['frac_placed']:.2f} | {r['qp_fallbacks']} | {r['torque_violations']} | {r['trials_touching_furniture']} |"
         )
     return "\n".join(md) + "\n"
 

@@ -124,7 +124,11 @@ class PickPlaceResult:
     ProxSuite (the others were solved by the box-constrained relaxation, see
     :mod:`carefulness.robot.qp.controller`);
     ``torque_violations``: steps with a commanded
-    ``|tau| > tau_max`` (0 by construction); ``wall_time_s``: wall-clock time
+    ``|tau| > tau_max`` (0 by construction); ``env_contact_steps``: sampled
+    steps (every ``record_every``) in which a link of the arm or the gripper
+    touches the table, the shelf or the floor (the task is laid out so that
+    it never does: a robot pressing on the furniture is a failed run, not a
+    careful one); ``wall_time_s``: wall-clock time
     of the run's stepping loop; ``controller_time_s``: the sum of the control
     steps' wall time (Pinocchio + QP) and ``physics_time_s``: the sum of the
     ``mj_step`` wall time (the rest of ``wall_time_s`` is the loop's own
@@ -163,6 +167,7 @@ class PickPlaceResult:
     controller_time_s: float = 0.0
     physics_time_s: float = 0.0
     qp_proxsuite_steps: int = 0
+    env_contact_steps: int = 0
 
     @property
     def placed(self) -> bool:
@@ -219,6 +224,7 @@ class _Cell:
     rec_bodies: list[int]
     shapes: list[list[tuple[Any, ...]]]
     grip_cup: np.ndarray  # (ngeom,) int8: 1 a geom of the gripper, 2 of the cup body, else 0 (_touches)
+    robot_env: np.ndarray  # (ngeom,) int8: 1 a geom of the arm or the gripper, 2 of the world body, else 0
 
 
 _CELLS: dict[LiquidParams | None, _Cell] = {}
@@ -263,6 +269,7 @@ def _cell(lp: LiquidParams | None) -> _Cell:
         shapes=[_body_shapes(m, b) for b in rec_bodies],
         grip_cup=_sides(np.array([m.body(int(b)).name.startswith(GRIPPER_PREFIX) for b in m.geom_bodyid]),
                         m.geom_bodyid == cup_id),
+        robot_env=_sides(np.isin(m.geom_bodyid, rec_bodies), m.geom_bodyid == 0),
     )
     _CELLS[lp] = cell
     return cell
@@ -394,7 +401,8 @@ def simulate_pick_place(
     peak_tilt = peak_grip_tilt = peak_acc = 0.0
     v_prev = d.qvel[cup_qvel : cup_qvel + 3].copy()
     cup_v, cup_w = d.qvel[cup_qvel : cup_qvel + 3], d.qvel[cup_qvel + 3 : cup_qvel + 6]
-    grip_cup = cell.grip_cup
+    grip_cup, robot_env = cell.grip_cup, cell.robot_env
+    env_contacts = 0
     k_release = int(np.ceil(t_release / dt - 1e-9))
     rest_v2, rest_w2 = REST_SPEED**2, REST_ANGULAR_SPEED**2
     settled_at: int | None = None  # the step after which the cup has been released and at rest
@@ -430,6 +438,8 @@ def simulate_pick_place(
                 settled_at = None
         if k % record_every == 0:
             t = k * dt
+            if _touches(d, robot_env):
+                env_contacts += 1
             carried = t_lift <= t <= t_release
             R = d.xmat[cup_id].reshape(3, 3)
             cup_tilt = upright_tilt_deg(R)
@@ -510,6 +520,7 @@ def simulate_pick_place(
         controller_time_s=float(ctrl_us.sum() * 1e-6),
         physics_time_s=float(phys_us.sum() * 1e-6),
         qp_proxsuite_steps=ctrl.n_proxsuite,
+        env_contact_steps=env_contacts,
     )
 
 

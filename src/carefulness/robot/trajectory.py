@@ -55,11 +55,20 @@ class TaskParams:
     speed of the move in around the cup (a fast move in lets the closing
     fingers push the cup forward).
 
+    In the side grasp the wrist is level with the grasp point, and the coarse
+    collision cover of the arm (a 6 cm sphere at the flange) reaches 6 cm
+    below it: ``grasp_height`` 0.075 keeps it 1.5 cm above the table (at
+    0.055 the wrist pressed on the table with 200 to 440 N in 6 of the 9
+    positions of the pick grid). ``reorient_time`` 0.4 lets the not-careful
+    mode's free orientation come back upright before the cup is lowered
+    (with 0.2 the gripper opened tilted by up to 9 degrees and dragged the
+    empty cup over as it withdrew).
+
     The workflow reads them from ``robot.task`` (:meth:`from_config`); the
     defaults are the same values, for tests and benchmarks (a test checks
     they equal ``workflow/config.yaml``). They give a human-speed pick and
     place (the cup 0.45 m from the table to the shelf, the tool starting at
-    the ready pose): about 3.6 s not careful (``duration_scale`` 1.0), 4.7 s
+    the ready pose): about 3.7 s not careful (``duration_scale`` 1.0), 4.9 s
     careful (``duration_scale`` 1.4); the Robotiq 2F-85 closes the few
     millimetres onto the cup well within ``grip_time``.
     """
@@ -67,11 +76,11 @@ class TaskParams:
     mean_speed: float = 0.5
     min_duration: float = 0.3
     grip_time: float = 0.25
-    grasp_height: float = 0.055
+    grasp_height: float = 0.075
     approach_offset: float = 0.14
     lift: float = 0.10
     place_clearance: float = 0.004
-    reorient_time: float = 0.2
+    reorient_time: float = 0.4
     fine_speed: float = 0.25
 
     def __post_init__(self) -> None:
