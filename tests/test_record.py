@@ -83,6 +83,8 @@ def make_robot(n_t: int = 40) -> RobotTrack:
         time_offset_s=2.0,
         liquid_radius=0.005,
         fill=0.9,
+        furniture=[("table", (0.8, -0.2, 0.2), (0.2, 0.25, 0.2), (140, 102, 76, 255)),
+                   ("shelf", (0.8, 0.3, 0.275), (0.15, 0.15, 0.275), (89, 89, 102, 255))],
     )
 
 
@@ -239,6 +241,21 @@ def test_robot_track(robot_rrd: Path) -> None:
     assert [len(v) for v in spilled.column("Points3D:positions").to_pylist()] == [5] * 10
     (radii,) = chunks_of(robot_rrd, "/robot/spilled", "Points3D:radii")
     assert radii.column("Points3D:radii").to_pylist()[0] == [pytest.approx(0.005)] * 5  # the track's own radius
+    # The furniture: static boxes where the track puts them, see-through.
+    static = [rb for e, rb in read_rrd(robot_rrd) if e == "/robot/furniture" and "Boxes3D:centers" in rb.schema.names]
+    assert static and "time" not in static[0].schema.names
+    np.testing.assert_allclose(static[0].column("Boxes3D:centers").to_pylist()[0], [b[1] for b in robot.furniture])
+    np.testing.assert_allclose(static[0].column("Boxes3D:half_sizes").to_pylist()[0], [b[2] for b in robot.furniture])
+    alpha = [c & 0xFF for c in static[0].column("Boxes3D:colors").to_pylist()[0]]
+    assert alpha == [110, 110]
+
+
+def test_bad_furniture_is_refused() -> None:
+    robot = make_robot()
+    for bad in ([("table", (0.0, 0.0), (0.1, 0.1, 0.1), (1, 2, 3))], [("table", (0.0, 0.0, 0.0), (0.1, -0.1, 0.1), (1, 2, 3))],
+                [("table", (0.0, 0.0, 0.0), (0.1, 0.1, 0.1), (1, 2, 300))], [("table",)]):
+        with pytest.raises(ValueError, match="furniture"):
+            RobotTrack(**{**robot.__dict__, "furniture": bad})
 
 
 def test_3d_drawn_at_25_hz_plots_at_the_track_rate(tmp_path: Path) -> None:
@@ -371,7 +388,8 @@ def test_the_robot_demo_recording_from_simulated_runs(tmp_path: Path) -> None:
     assert path.stat().st_size > 10_000
     entities = set(verify_rrd(path))
     assert {"/careful/robot/links", "/careful/robot/gripper/shapes", "/not_careful/robot/object",
-            "/careful/plots/torque"} <= entities
+            "/careful/plots/torque", "/careful/robot/furniture"} <= entities
+    assert [b[0] for b in tracks["careful"].furniture] == ["table", "shelf"]
 
 
 def test_record_never_imports_the_robot():

@@ -58,6 +58,7 @@ Robot part (when a :class:`RobotTrack` is given), sim world frame [m]; posed
 from time 0 (its first sample also at time 0) while the person moves; the 3D
 streams at 25 Hz (:data:`POSE_PERIOD_S`), the plots at the track's rate::
 
+    /robot/furniture               Boxes3D: the table and the shelf, static, see-through
     /robot/links                   the shapes of the bodies of no group, static sizes
                                    (Capsules3D / Boxes3D / Ellipsoids3D) and their world
                                    poses per row as instance columns
@@ -304,6 +305,10 @@ class RobotTrack:
         body_color: RGB of the robot's shapes.
         fill: the cup's fill at the start, a fraction of the vessel's height
             in [0, 1] (the simulation's fill level); None or 0 draws no water.
+        furniture: static boxes of the scene (the table, the shelf):
+            ``(name, centre, half_sizes, rgba)`` with centre and half sizes
+            [m, world] and rgba 0-255; drawn see-through under
+            ``/robot/furniture``.
 
     Build it from a simulated run with :meth:`from_track` (the field names of
     ``carefulness.robot.pick_place.PickPlaceTrack``).
@@ -324,6 +329,7 @@ class RobotTrack:
     liquid_radius: float | None = None
     body_color: tuple[int, int, int] = (200, 200, 210)
     fill: float | None = None
+    furniture: Sequence[tuple[str, Sequence[float], Sequence[float], Sequence[int]]] = ()
 
     @classmethod
     def from_track(cls, track: SimTrack, *, time_offset_s: float = 0.0, fill: float | None = None) -> RobotTrack:
@@ -337,6 +343,7 @@ class RobotTrack:
             shapes=track.shapes, cup_pos=track.cup_pos, cup_quat=track.cup_quat, joint_torque=track.joint_torque,
             gripper_tilt_deg=track.gripper_tilt_deg, liquid=track.liquid, time_offset_s=time_offset_s,
             cup_size=tuple(track.cup_size), liquid_radius=track.liquid_radius, fill=fill,
+            furniture=tuple(getattr(track, "furniture", ())),
         )
 
     def __post_init__(self) -> None:
@@ -364,6 +371,20 @@ class RobotTrack:
             raise ValueError(f"RobotTrack: fill must be in [0, 1], got {self.fill!r}")
         if len(self.shapes) > nb:
             raise ValueError(f"RobotTrack: {len(self.shapes)} shape lists for {nb} bodies")
+        boxes = []
+        for item in self.furniture:
+            try:
+                name, centre, half, rgba = item
+                centre, half = tuple(float(v) for v in centre), tuple(float(v) for v in half)
+                rgba = tuple(int(v) for v in rgba)
+            except (TypeError, ValueError):
+                raise ValueError(f"RobotTrack: furniture must be (name, centre, half_sizes, rgba), got {item!r}") from None
+            if (len(centre) != 3 or len(half) != 3 or len(rgba) not in (3, 4) or not all(np.isfinite(centre))
+                    or not all(np.isfinite(h) and h > 0 for h in half) or not all(0 <= c <= 255 for c in rgba)):
+                raise ValueError(f"RobotTrack: furniture {name!r}: a finite centre, positive half sizes [m] "
+                                 f"and rgba in 0-255, got {item!r}")
+            boxes.append((str(name), centre, half, rgba))
+        self.furniture = tuple(boxes)
         for body_shapes in self.shapes:
             for shape in body_shapes:
                 _check_shape(shape)
@@ -517,6 +538,11 @@ def _decision_row(steps_col: np.ndarray, t: np.ndarray, decision: Mapping[str, A
     return row, None if time is None else float(time)
 
 
+#: The robot view's camera: across the table from the robot, the table in front, the shelf to its left [m, world].
+ROBOT_EYE = rrb.EyeControls3D(kind="Orbital", position=(1.22, -0.62, 0.95), look_target=(0.58, 0.05, 0.55),
+                              eye_up=(0.0, 0.0, 1.0))
+
+
 def trial_blueprint(*, robot: bool = True, classifiers: Sequence[str] = ("paper", "llr", "baseline")) -> rrb.Blueprint:
     """The layout of every trial recording: the 3D views; the person's plots; the robot's plots, events and text.
 
@@ -546,7 +572,8 @@ def trial_blueprint(*, robot: bool = True, classifiers: Sequence[str] = ("paper"
         root: Any = rrb.Horizontal(rrb.Vertical(capture, text, row_shares=[3, 2]), rrb.Vertical(*series),
                                    column_shares=[2, 3])
     else:
-        world = rrb.Spatial3DView(origin="/robot", name="Robot, sim world frame: object, water blue, spilled drops")
+        world = rrb.Spatial3DView(origin="/robot", name="Robot, sim world frame: object, water blue, spilled drops",
+                                  eye_controls=ROBOT_EYE)
         robot_plots = rrb.Vertical(
             rrb.TimeSeriesView(origin="/plots/robot/torque", name="joint torques [N m] (the robot, after the motion)"),
             rrb.TimeSeriesView(origin="/plots/robot/tilt", name="gripper tilt from upright [deg] (the robot)"),
@@ -733,6 +760,11 @@ def _log_robot(rec: rr.RecordingStream, robot: RobotTrack, *, root: str = "/robo
         else:
             loose.append(b)
     color = robot.body_color
+    if robot.furniture:  # the table and the shelf, see-through so the cup and the arm show behind them
+        rec.log(f"{root}/furniture", rr.Boxes3D(
+            centers=[b[1] for b in robot.furniture], half_sizes=[b[2] for b in robot.furniture],
+            colors=[(*b[3][:3], 110) for b in robot.furniture], labels=[b[0] for b in robot.furniture],
+            show_labels=False, fill_mode="solid"), static=True)
     # Bodies of no group: every shape's pose in the world frame, one entity.
     flat, kinds = _shape_table(robot, loose)
     if flat:
@@ -1021,7 +1053,7 @@ def record_trial(
 def _robot_runs_blueprint(application_id: str, names: Sequence[str]) -> rrb.Blueprint:
     columns = [
         rrb.Vertical(
-            rrb.Spatial3DView(origin=f"/{name}/robot", name=f"{name} (sim world frame)"),
+            rrb.Spatial3DView(origin=f"/{name}/robot", name=f"{name} (sim world frame)", eye_controls=ROBOT_EYE),
             rrb.TimeSeriesView(origin=f"/{name}/plots/torque", name=f"{name}: joint torques [N m]"),
             rrb.TimeSeriesView(origin=f"/{name}/plots/tilt", name=f"{name}: gripper tilt [deg]"),
             row_shares=[3, 1, 1],

@@ -76,7 +76,8 @@ class PickPlaceTrack:
     ``joint_torque`` (T, 7) [N m]; ``gripper_tilt_deg`` (T,) [deg];
     ``qp_time_us`` (T,) [us] (wall clock, not reproducible); ``move`` (T,)
     the trajectory's move names; ``cup_size`` (outer radius, height) [m];
-    ``liquid_radius`` [m] of the liquid spheres.
+    ``liquid_radius`` [m] of the liquid spheres; ``furniture``: the table and
+    the shelf as ``(name, centre, half-extents, rgba 0-255)`` boxes [m, world].
 
     The field names match :class:`carefulness.record.RobotTrack`, which is
     built from it with ``RobotTrack.from_track``.
@@ -96,6 +97,7 @@ class PickPlaceTrack:
     move: list[str]
     cup_size: tuple[float, float] = (CUP.outer_radius, CUP.height)
     liquid_radius: float = LiquidParams().radius
+    furniture: list[tuple[str, tuple[float, ...], tuple[float, ...], tuple[int, ...]]] = field(default_factory=list)
 
 
 @dataclass(eq=False)
@@ -225,6 +227,7 @@ class _Cell:
     shapes: list[list[tuple[Any, ...]]]
     grip_cup: np.ndarray  # (ngeom,) int8: 1 a geom of the gripper, 2 of the cup body, else 0 (_touches)
     robot_env: np.ndarray  # (ngeom,) int8: 1 a geom of the arm or the gripper, 2 of the world body, else 0
+    furniture: list[tuple[str, tuple[float, ...], tuple[float, ...], tuple[int, ...]]]  # PickPlaceTrack.furniture
 
 
 _CELLS: dict[LiquidParams | None, _Cell] = {}
@@ -270,6 +273,7 @@ def _cell(lp: LiquidParams | None) -> _Cell:
         grip_cup=_sides(np.array([m.body(int(b)).name.startswith(GRIPPER_PREFIX) for b in m.geom_bodyid]),
                         m.geom_bodyid == cup_id),
         robot_env=_sides(np.isin(m.geom_bodyid, rec_bodies), m.geom_bodyid == 0),
+        furniture=_furniture(m),
     )
     _CELLS[lp] = cell
     return cell
@@ -288,6 +292,17 @@ def _place(cell: _Cell, cup_pos: np.ndarray, place_pos: np.ndarray) -> mujoco.Mj
     d.qpos[cell.cup_qadr : cell.cup_qadr + 3] = cup_pos
     mujoco.mj_forward(m, d)
     return d
+
+
+def _furniture(model: mujoco.MjModel) -> list[tuple[str, tuple[float, ...], tuple[float, ...], tuple[int, ...]]]:
+    """The world's boxes (the table and the shelf) as ``(name, centre, half-extents, rgba 0-255)`` [m, world]."""
+    out = []
+    for g in range(model.ngeom):
+        if model.geom_bodyid[g] == 0 and model.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
+            rgba = tuple(int(round(255 * float(c))) for c in model.geom_rgba[g])
+            out.append((model.geom(g).name, tuple(float(v) for v in model.geom_pos[g]),
+                        tuple(float(v) for v in model.geom_size[g]), rgba))
+    return out
 
 
 def _touches(d: mujoco.MjData, side: np.ndarray) -> bool:
@@ -487,6 +502,7 @@ def simulate_pick_place(
             qp_time_us=np.array(samples["qp"]),
             move=samples["seg"],
             liquid_radius=lp.radius,
+            furniture=list(cell.furniture),
         )
     return PickPlaceResult(
         mode=params.name,

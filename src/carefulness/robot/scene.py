@@ -195,7 +195,7 @@ def build_scene(
     # Table: top at TABLE_TOP_Z, spanning x in [0.6, 1.0], y in [-0.45, 0.05].
     _add_box(world, "table", [0.8, -0.2, TABLE_TOP_Z / 2], [0.2, 0.25, TABLE_TOP_Z / 2], [0.55, 0.4, 0.3, 1])
     # Shelf: a block with its top at SHELF_TOP_Z, x in [0.65, 0.95], y in [0.15, 0.45].
-    _add_box(world, "shelf", [0.8, 0.3, SHELF_TOP_Z / 2], [0.15, 0.15, SHELF_TOP_Z / 2], [0.35, 0.35, 0.4, 1])
+    _add_box(world, "shelf", [0.8, 0.3, SHELF_TOP_Z / 2], [0.15, 0.15, SHELF_TOP_Z / 2], [0.62, 0.5, 0.36, 1])
 
     cup_xyz = np.array(cup_pos if cup_pos is not None else DEFAULT_CUP_POS, float)
     place_xyz = np.array(place_pos if place_pos is not None else DEFAULT_PLACE_POS, float)
