@@ -9,7 +9,7 @@ import pytest
 
 from carefulness.errors import RobotModelError
 from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
-from carefulness.robot.pick_place import FILL_LEVELS, clear_cache, demo_runs, simulate_pick_place
+from carefulness.robot.pick_place import SETTLE_AFTER_S, FILL_LEVELS, clear_cache, demo_runs, simulate_pick_place
 from carefulness.robot.scene import DEFAULT_CUP_POS, DEFAULT_PLACE_POS
 from carefulness.robot.trajectory import TaskParams
 
@@ -65,6 +65,25 @@ def test_completion_is_measured_the_cup_released_and_at_rest(full_run):
     # from then on the cup stands still (its centre moves less than a millimetre)
     assert np.abs(tr.cup_pos[after] - tr.cup_pos[after][-1]).max() < 1e-3
     assert r.summary()["planned_duration_s"] == r.planned_duration_s
+
+
+@pytest.mark.parametrize(("mode", "fill"), [("careful", "full"), ("not_careful", "full"), ("not_careful", "empty")])
+def test_a_run_ends_once_the_task_is_over_and_the_cup_at_rest_with_the_same_outcome(mode, fill):
+    short = run(mode, fill, record_every=10)
+    whole = run(mode, fill, record_every=10, stop_when_settled=False)
+    task_end = round(short.planned_duration_s / 0.001)
+    assert whole.n_steps == task_end + round(SETTLE_AFTER_S / 0.001)
+    assert task_end <= short.n_steps < whole.n_steps  # the released cup rested by the task's end here
+    a, b = short.summary(), whole.summary()
+    for k in ("completion_time_s", "spilled_fraction", "n_spilled", "placed", "cup_settled", "peak_cup_tilt_deg",
+              "peak_gripper_tilt_deg", "peak_cup_acc_m_s2", "torque_violations", "env_contact_steps"):
+        assert a[k] == b[k], k
+    assert a["cup_error_m"] == pytest.approx(b["cup_error_m"], abs=1e-5)
+    assert a["cup_final_tilt_deg"] == pytest.approx(b["cup_final_tilt_deg"], abs=0.01)  # the cup creeps, a little
+    # the track is the whole run's, cut where the short run ended
+    n = short.track.t.shape[0]
+    assert short.track.t[-1] <= short.n_steps * 0.001 < short.track.t[-1] + 0.01
+    np.testing.assert_array_equal(short.track.body_pos, whole.track.body_pos[:n])
 
 
 def test_careful_full_cup_spills_nothing_not_careful_spills(full_run):

@@ -47,14 +47,16 @@ from carefulness.robot.scene import (
 from carefulness.robot.trajectory import TaskParams, pick_and_place
 
 __all__ = [
-    "FILL_LEVELS", "REST_ANGULAR_SPEED", "REST_SPEED", "SETTLE_AFTER_S", "PickPlaceResult", "PickPlaceTrack", "clear_cache", "demo_runs",
+    "FILL_LEVELS", "REST_ANGULAR_SPEED", "REST_HOLD_S", "REST_SPEED", "SETTLE_AFTER_S", "PickPlaceResult", "PickPlaceTrack", "clear_cache", "demo_runs",
     "simulate_pick_place",
 ]
 
 #: Fill level per condition (fraction of the cup's inner height).
 FILL_LEVELS: dict[str, float] = {"empty": 0.0, "half": 0.5, "full": 0.9}
-#: Time [s] simulated after the end of the task so the released cup comes to rest.
+#: Time [s] simulated at most after the end of the task so the released cup comes to rest ...
 SETTLE_AFTER_S = 0.3
+#: ... the run ends at the task's end, or later, once the released cup has been at rest this long [s].
+REST_HOLD_S = 0.05
 #: The released cup is at rest below this speed of its origin [m/s] ...
 REST_SPEED = 0.005
 #: ... and this angular speed [rad/s].
@@ -340,6 +342,7 @@ def simulate_pick_place(
     record_every: int = 10,
     with_track: bool = True,
     box_first: bool = True,
+    stop_when_settled: bool = True,
 ) -> PickPlaceResult:
     """Simulate one pick and place of the cup in ``mode`` with the cup filled to ``fill_fraction``.
 
@@ -356,7 +359,11 @@ def simulate_pick_place(
     track sampling period in physics steps (1 ms each); ``with_track``: keep
     the sampled track; ``box_first``: the controller's shortcut
     (:class:`~carefulness.robot.qp.controller.QPController`; False hands every
-    step to ProxSuite, for comparisons). Physics at 1 kHz, one QP per physics step.
+    step to ProxSuite, for comparisons); ``stop_when_settled``: end the run at
+    the task's end when the released cup has been at rest for :data:`REST_HOLD_S`
+    by then, else as soon as it has, at most :data:`SETTLE_AFTER_S` after the
+    task (False: always simulate the whole :data:`SETTLE_AFTER_S`; the outcome
+    is the same, the track longer). Physics at 1 kHz, one QP per physics step.
 
     The compiled workcell is kept per liquid configuration (:func:`clear_cache`
     forgets it): a run moves the cup and its liquid to ``cup_pos`` and starts
@@ -403,6 +410,8 @@ def simulate_pick_place(
     tau_max = dyn.tau_max
     dt = m.opt.timestep
     n = int(round((traj.duration + SETTLE_AFTER_S) / dt))
+    k_task_end = int(round(traj.duration / dt))
+    hold = max(1, int(round(REST_HOLD_S / dt)))
     # The references of every step, computed at once (the target holds still after the task).
     P, V, A, seg_idx = traj.sample(np.arange(n) * dt)
     grip_cmd = np.array([s.gripper for s in traj.moves])[seg_idx]
@@ -429,6 +438,7 @@ def simulate_pick_place(
     # One target, its fields assigned at every step (no angular reference: the shared zeros).
     target = TaskTarget(pos=P[0], vel=V[0], acc=A[0], rot=rot)
     wall0 = perf()
+    n_run = n
     for k in range(n):
         i = seg_idx[k]
         target.pos, target.vel, target.acc, target.orientation_required = P[k], V[k], A[k], o_req[i]
@@ -451,6 +461,10 @@ def simulate_pick_place(
                     settled_at = k
             else:
                 settled_at = None
+            # The outcome is known: the task is over and the released cup has rested long enough (nothing
+            # moves it again: the gripper has withdrawn and holds still).
+            if stop_when_settled and k >= k_task_end and settled_at is not None and k - settled_at >= hold:
+                n_run = k + 1
         if k % record_every == 0:
             t = k * dt
             if _touches(d, robot_env):
@@ -479,9 +493,11 @@ def simulate_pick_place(
                 samples["tilt"].append(grip_tilt)
                 samples["qp"].append(out.solve_time_us)
                 samples["seg"].append(names[i])
+        if n_run <= k + 1:
+            break
     wall = perf() - wall0
-    ctrl_us *= 1e6
-    phys_us *= 1e6
+    n = n_run
+    ctrl_us, phys_us, qp_us, qp_iter, taus = ctrl_us[:n] * 1e6, phys_us[:n] * 1e6, qp_us[:n], qp_iter[:n], taus[:n]
     violations = int(np.count_nonzero(np.any(np.abs(taus) > tau_max, axis=1)))
     R = d.xmat[cup_id].reshape(3, 3)
     cup_final = d.xpos[cup_id].copy()
