@@ -19,6 +19,7 @@ from carefulness.record import (
     RobotTrack,
     application_id_for,
     compare_rrd,
+    rrd_content,
     read_rrd,
     record_robot_runs,
     record_trial,
@@ -198,6 +199,27 @@ def test_rewrite_is_same_data(rrd: Path, tmp_path: Path) -> None:
     other = tmp_path / "other.rrd"
     record_trial(other, trial_key="p02/red_cup/empty/1", steps=make_steps(), decisions=DECISIONS, synthetic=True)
     assert RrdReader(str(other)).recordings()[0].recording_id != recording_id_for(KEY)
+
+
+def test_a_rewrite_with_nan_compares_equal_and_a_changed_value_does_not(tmp_path: Path) -> None:
+    # As in the replay tables, the models' xdot is NaN at the first step: NaN must equal NaN, while the row ids
+    # (time stamps) differ from one write to the next.
+    first = pl.int_range(pl.len()) == 0
+    steps = make_steps(optional=False).with_columns(
+        pl.when(first).then(float("nan")).otherwise(pl.col(c)).alias(c) for c in ("f_careful", "f_not_careful"))
+
+    def write(name: str, key: str = KEY, robot: RobotTrack | None = None) -> Path:
+        path = tmp_path / name
+        record_trial(path, trial_key=key, steps=steps, decisions=DECISIONS, synthetic=False, robot=robot or make_robot())
+        return path
+
+    a, b = write("a.rrd"), write("b.rrd")
+    assert any("nan" in text for _, text in rrd_content(a)[1])
+    assert a.read_bytes() != b.read_bytes() and compare_rrd(a, a) and compare_rrd(a, b)
+    robot = make_robot()
+    robot.joint_torque[5, 3] += 1e-9
+    assert not compare_rrd(a, write("changed.rrd", robot=robot))
+    assert not compare_rrd(a, write("other.rrd", key="p02/red_cup/empty/1"))  # another recording id
 
 
 def test_robot_track(robot_rrd: Path) -> None:

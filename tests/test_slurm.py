@@ -6,7 +6,8 @@ for the test; the workflow runs on a small cohort (p01, handover, the training
 participant, and p07, pick and place, with the robot) once with the SLURM
 profile and once locally, and every output file (Parquet, CSV, MCAP, JSON,
 TSV; not the logs, the benchmark timings or the .rrd and .rbl files, whose ids
-Rerun stamps) must be byte-identical.
+Rerun stamps) must be byte-identical, and every recording hold the same ids
+and values (``carefulness.record.compare_rrd``).
 
 The cluster needs root (slurmd starts the jobs as their user) and the
 packages (``.ci/run`` installs them: ``apt-get install slurm-wlm``); without
@@ -33,6 +34,7 @@ from pathlib import Path
 import pytest
 
 from _workflow import SMALL, SPLIT
+from carefulness.record import compare_rrd
 
 REPO = Path(__file__).resolve().parents[1]
 BIN = Path(sys.executable).parent
@@ -199,4 +201,8 @@ def test_the_workflow_on_slurm_equals_a_local_run(cluster: Path, tmp_path: Path)
     assert sorted(a) == sorted(b)
     assert "robot/p07.parquet" in a and "report/predictions.csv" in a and any(k.endswith(".mcap") for k in a)
     assert [k for k in a if a[k] != b[k]] == []
-    assert sum(1 for _ in (tmp_path / "slurm" / "rrd" / "p07").rglob("*.rrd")) == 20
+    # the recordings: the same ids and values (their bytes differ by Rerun's time-stamped row ids)
+    rrds = sorted(p.relative_to(tmp_path / "slurm") for p in (tmp_path / "slurm" / "rrd").rglob("*.rrd"))
+    assert sum(1 for p in rrds if p.parts[1] == "p07") == 20
+    assert rrds == sorted(p.relative_to(tmp_path / "local") for p in (tmp_path / "local" / "rrd").rglob("*.rrd"))
+    assert [str(p) for p in rrds if not compare_rrd(tmp_path / "local" / p, tmp_path / "slurm" / p)] == []

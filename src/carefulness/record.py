@@ -81,7 +81,8 @@ plus its ``time_offset_s``)::
 
 Determinism: the recording id, application id, entity paths, timelines and
 every logged value depend only on the inputs, so two writes of the same trial
-compare equal with ``rerun rrd compare`` (see :func:`compare_rrd`). The bytes
+compare equal with :func:`compare_rrd` (``rerun rrd compare`` finds a NaN
+unequal to itself, and the plots' padding rows hold NaN). The bytes
 are *not* identical: Rerun 0.41 stamps every row id and chunk id with a
 time-based TUID (wall-clock nanoseconds plus a random counter), and the
 blueprint store gets a random store id and random view/container UUIDs; the
@@ -123,6 +124,7 @@ __all__ = [
     "TRIALS_APPLICATION_ID",
     "application_id_for",
     "compare_rrd",
+    "rrd_content",
     "read_rrd",
     "record_robot_runs",
     "record_trial",
@@ -1134,8 +1136,28 @@ def read_rrd(path: str | Path) -> list[tuple[str, Any]]:
     return [(chunk.entity_path, chunk.to_record_batch()) for chunk in RrdReader(str(path)).store().stream()]
 
 
+def rrd_content(path: str | Path) -> tuple[tuple[str, str, str], list[tuple[str, str]]]:
+    """What two writes of the same trial share: ``((application id, recording id, store kind), chunks)``.
+
+    ``chunks``: per chunk of the recording store, ``(entity path, every
+    column but the row ids, as text)``, sorted. Row ids and chunk ids (Rerun's
+    time stamps) are left out; values are compared exactly, and a NaN equals a
+    NaN (the plots' padding rows hold NaN, which ``rerun rrd compare`` finds
+    unequal to itself).
+    """
+    from rerun.chunk import RrdReader
+
+    reader = RrdReader(str(path))
+    (rec,) = reader.recordings()
+    chunks = []
+    for entity, batch in read_rrd(path):
+        cols = [(name, col.to_pylist()) for name, col in zip(batch.schema.names, batch.columns)
+                if name != "rerun.controls.RowId"]
+        chunks.append((entity, repr(cols)))
+    return (rec.application_id, rec.recording_id, str(rec.kind)), sorted(chunks)
+
+
 def compare_rrd(a: str | Path, b: str | Path) -> bool:
-    """True if two ``.rrd`` files hold the same data (``rerun rrd compare --unordered``)."""
-    proc = subprocess.run([rerun_cli(), "rrd", "compare", "--unordered", str(a), str(b)],
-                          capture_output=True, text=True, check=False)
-    return proc.returncode == 0
+    """True if two ``.rrd`` files hold the same recording: the same ids and the same chunks in any order
+    (:func:`rrd_content`)."""
+    return rrd_content(a) == rrd_content(b)
