@@ -44,7 +44,7 @@ def after(tmp_path_factory) -> Path:
         res = simulate_pick_place(modes[r["mode"]], FILL_LEVELS[r["condition"]], (r["cup_x"], r["cup_y"], TABLE_TOP_Z),
                                   place, task_params=task, record_every=cfg["record_every"], with_track=False)
         s = res.summary()
-        rows.append({**{k: r[k] for k in (*KEY, "mode")}, **{k: s[k] for k in ROBOT_OUTCOME_FIELDS if k in r}})
+        rows.append({**{k: r[k] for k in (*KEY, "mode")}, **{k: s[k] for k in ROBOT_OUTCOME_FIELDS}})
     out = tmp_path_factory.mktemp("outcomes") / "after.csv"
     pl.DataFrame(rows).write_csv(out)
     return out
