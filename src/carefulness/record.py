@@ -1133,7 +1133,12 @@ def read_rrd(path: str | Path) -> list[tuple[str, Any]]:
     """All chunks of the recording store of an ``.rrd`` as ``(entity_path, pyarrow.RecordBatch)``."""
     from rerun.chunk import RrdReader
 
-    return [(chunk.entity_path, chunk.to_record_batch()) for chunk in RrdReader(str(path)).store().stream()]
+    return _chunks(RrdReader(str(path)))
+
+
+def _chunks(reader: Any) -> list[tuple[str, Any]]:
+    """The chunks of an open ``rerun.chunk.RrdReader``'s recording store as ``(entity_path, RecordBatch)``."""
+    return [(chunk.entity_path, chunk.to_record_batch()) for chunk in reader.store().stream()]
 
 
 def rrd_content(path: str | Path) -> tuple[tuple[str, str, str], list[tuple[str, str]]]:
@@ -1150,7 +1155,7 @@ def rrd_content(path: str | Path) -> tuple[tuple[str, str, str], list[tuple[str,
     reader = RrdReader(str(path))
     (rec,) = reader.recordings()
     chunks = []
-    for entity, batch in read_rrd(path):
+    for entity, batch in _chunks(reader):  # the file read once, for its ids and its chunks
         cols = [(name, col.to_pylist()) for name, col in zip(batch.schema.names, batch.columns)
                 if name != "rerun.controls.RowId"]
         chunks.append((entity, repr(cols)))
