@@ -522,7 +522,9 @@ def test_properties(case, target):
         assert abs(seg.offset_time_s - off) <= tol(off)
     assert np.all(seg.x >= 0)
     assert np.all(np.diff(seg.t) > 0) and seg.t[0] == 0.0
-    assert seg.duration_s >= PARAMS.min_duration_s - 1e-9
+    # a reach is at least min_duration_s long, except the movement the recording starts in (drop_twitches keeps
+    # what is left of an approach the recording began late in, when it covers min_reach_m)
+    assert seg.duration_s >= PARAMS.min_duration_s - 1e-9 or (seg.started_mid_reach and seg.onset_index == 0)
     assert tr.t[0] - 1e-9 <= seg.onset_time_s < seg.offset_time_s <= tr.t[-1] + 1e-9
     assert 0 <= seg.onset_index < seg.offset_index
     assert seg.n_steps == seg.offset_index - seg.onset_index + 1
