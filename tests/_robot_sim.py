@@ -1,4 +1,4 @@
-"""Shared helper for the robot tests: run the controller in MuJoCo physics at 1 kHz."""
+"""Shared helper for the robot tests: run the controller in MuJoCo physics, one step per control period (the scene's timestep)."""
 
 from __future__ import annotations
 

@@ -18,7 +18,7 @@ import yaml
 from carefulness.bench.outcomes import CAPS, KEY, MAX_SPILL_CHANGES, TOLERANCES, compare
 from carefulness.errors import CarefulnessError
 from carefulness.robot.modes import modes_from_config
-from carefulness.robot.pick_place import FILL_LEVELS, simulate_pick_place
+from carefulness.robot.pick_place import FILL_LEVELS, record_steps, simulate_pick_place
 from carefulness.robot.scene import SHELF_TOP_Z, TABLE_TOP_Z
 from carefulness.robot.trajectory import TaskParams
 from carefulness.schema import ROBOT_OUTCOME_FIELDS
@@ -34,15 +34,18 @@ def _read(path: Path) -> pl.DataFrame:
 @pytest.fixture(scope="module")
 def after(tmp_path_factory) -> Path:
     cfg = yaml.safe_load((REPO / "workflow" / "config.yaml").read_text(encoding="utf-8"))["robot"]
-    # The task of the day the fixture was made (its grasp 5.5 cm above the cup's base, a 0.2 s reorient
-    # pause): the comparison is of the code, not of the task, which has changed since.
+    # The task and the physics step of the day the fixture was made (its grasp 5.5 cm above the cup's base, a
+    # 0.2 s reorient pause, 1 ms steps): the comparison is of the code, not of the settings, which have changed
+    # since (test_robot_pick_place compares the 2 ms step with 1 ms).
     modes = modes_from_config(cfg)
     task = dataclasses.replace(TaskParams.from_config(cfg), grasp_height=0.055, reorient_time=0.2)
+    timestep = 0.001
     place = (*cfg["place"], SHELF_TOP_Z)
     rows = []
     for r in _read(BEFORE).iter_rows(named=True):
         res = simulate_pick_place(modes[r["mode"]], FILL_LEVELS[r["condition"]], (r["cup_x"], r["cup_y"], TABLE_TOP_Z),
-                                  place, task_params=task, record_every=cfg["record_every"], with_track=False)
+                                  place, task_params=task, with_track=False, timestep=timestep,
+                                  record_every=record_steps(cfg["record_period"], timestep))
         s = res.summary()
         rows.append({**{k: r[k] for k in (*KEY, "mode")}, **{k: s[k] for k in ROBOT_OUTCOME_FIELDS}})
     out = tmp_path_factory.mktemp("outcomes") / "after.csv"

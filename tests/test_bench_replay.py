@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 
 from carefulness.bench import replay as bench
+from carefulness.robot.model import TIMESTEP
 
 
 def test_replay_splits_each_trial_against_its_own_mj_steps():
@@ -12,7 +13,7 @@ def test_replay_splits_each_trial_against_its_own_mj_steps():
     assert out["n_trials"] == 2
     for r in out["rows"]:
         assert r["robot_total_s"] == pytest.approx(r["controller_s"] + r["physics_s"] + r["other_s"])
-        assert r["physics_s"] > 0 and r["controller_s"] > 0 and r["physics_steps"] > 3000
+        assert r["physics_s"] > 0 and r["controller_s"] > 0 and r["physics_steps"] * TIMESTEP > 3.0  # a task of over 3 s
         assert r["baseline_bare_mj_step_s"] > 0
     assert {r["fill"] for r in out["rows"]} == {"empty", "full"}
     ratio = out["ratio_to_physics_of_same_task"]

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from carefulness.errors import RobotModelError
-from carefulness.robot.model import ARM_JOINTS, arm_mjcf, build_arm_spec, default_facts_path, load_facts
+from carefulness.robot.model import ARM_JOINTS, TIMESTEP, arm_mjcf, build_arm_spec, default_facts_path, load_facts
 
 #: The project's shared robot facts, beside the repository (``../shared``); a user's clone has no such folder.
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "robots" / "iiwa14.yaml"
@@ -41,7 +41,7 @@ def test_arm_mjcf_matches_facts():
         np.testing.assert_allclose(a.ctrlrange, [-facts.max_torque[i], facts.max_torque[i]])
         np.testing.assert_allclose(a.forcerange, [-facts.max_torque[i], facts.max_torque[i]])
     np.testing.assert_allclose(m.numeric("max_joint_speed_rad_s").data, facts.max_speed, rtol=1e-5)
-    assert m.opt.timestep == 0.001
+    assert m.opt.timestep == TIMESTEP == 0.002
     np.testing.assert_allclose(m.site("flange").pos, facts.bodies[-1].flange_offset)
 
 

@@ -9,7 +9,10 @@ import pytest
 
 from carefulness.errors import RobotModelError
 from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
-from carefulness.robot.pick_place import SETTLE_AFTER_S, FILL_LEVELS, clear_cache, demo_runs, simulate_pick_place
+from carefulness.robot.model import TIMESTEP
+from carefulness.robot.pick_place import (
+    SETTLE_AFTER_S, FILL_LEVELS, clear_cache, demo_runs, record_steps, simulate_pick_place,
+)
 from carefulness.robot.scene import DEFAULT_CUP_POS, DEFAULT_PLACE_POS
 from carefulness.robot.trajectory import TaskParams
 
@@ -56,7 +59,7 @@ def test_pick_and_place_delivers_the_cup_upright_in_both_modes(full_run):
 def test_completion_is_measured_the_cup_released_and_at_rest(full_run):
     r = full_run
     # measured in the simulation: after the gripper starts opening, before the simulation ends
-    assert r.cup_settled and r.release_time_s < r.completion_time_s <= r.n_steps * 0.001
+    assert r.cup_settled and r.release_time_s < r.completion_time_s <= r.n_steps * TIMESTEP
     # the plan's duration is its own field: the open move and the retreat after the release
     assert r.planned_duration_s > r.release_time_s + TASK.grip_time
     assert r.completion_time_s != r.planned_duration_s
@@ -71,8 +74,8 @@ def test_completion_is_measured_the_cup_released_and_at_rest(full_run):
 def test_a_run_ends_once_the_task_is_over_and_the_cup_at_rest_with_the_same_outcome(mode, fill):
     short = run(mode, fill, record_every=10)
     whole = run(mode, fill, record_every=10, stop_when_settled=False)
-    task_end = round(short.planned_duration_s / 0.001)
-    assert whole.n_steps == task_end + round(SETTLE_AFTER_S / 0.001)
+    task_end = round(short.planned_duration_s / TIMESTEP)
+    assert whole.n_steps == task_end + round(SETTLE_AFTER_S / TIMESTEP)
     assert task_end <= short.n_steps < whole.n_steps  # the released cup rested by the task's end here
     a, b = short.summary(), whole.summary()
     for k in ("completion_time_s", "spilled_fraction", "n_spilled", "placed", "cup_settled", "peak_cup_tilt_deg",
@@ -82,7 +85,7 @@ def test_a_run_ends_once_the_task_is_over_and_the_cup_at_rest_with_the_same_outc
     assert a["cup_final_tilt_deg"] == pytest.approx(b["cup_final_tilt_deg"], abs=0.01)  # the cup creeps, a little
     # the track is the whole run's, cut where the short run ended
     n = short.track.t.shape[0]
-    assert short.track.t[-1] <= short.n_steps * 0.001 < short.track.t[-1] + 0.01
+    assert short.track.t[-1] <= short.n_steps * TIMESTEP < short.track.t[-1] + 10 * TIMESTEP
     np.testing.assert_array_equal(short.track.body_pos, whole.track.body_pos[:n])
 
 
@@ -173,7 +176,7 @@ def test_the_gripper_cup_contact_test_sees_only_contacts_between_the_two():
 
     from carefulness.robot.pick_place import _cell, _place, _sides, _touches
 
-    cell = _cell(None)
+    cell = _cell(None, TIMESTEP)
     m = cell.scene.model
     d = _place(cell, np.asarray(DEFAULT_CUP_POS, float), np.asarray(DEFAULT_PLACE_POS, float))
     side = cell.grip_cup
@@ -191,3 +194,30 @@ def test_the_gripper_cup_contact_test_sees_only_contacts_between_the_two():
     assert _touches(d, np.where(side == 0, 0, 3 - side).astype(np.int8))
     with pytest.raises(RobotModelError, match="both sides"):
         _sides(side == 1, side >= 1)
+
+
+def test_the_recording_period_is_a_whole_number_of_physics_steps():
+    assert record_steps(0.02, 0.002) == 10 and record_steps(0.02, 0.001) == 20
+    for bad in (0.005, 0.0, -0.02):
+        with pytest.raises(RobotModelError, match="whole number of physics steps"):
+            record_steps(bad, 0.002)
+    with pytest.raises(RobotModelError, match="timestep"):
+        run("careful", "empty", timestep=0.0)
+
+
+@pytest.mark.parametrize(("mode", "fill"), [("not_careful", "full"), ("careful", "full")])
+def test_the_outcome_does_not_depend_on_halving_the_timestep(mode, fill):
+    # The default 2 ms step against 1 ms (twice the steps; the recording period the same 20 ms): the same spill,
+    # tilts and place, within the tolerances carefulness.bench.outcomes holds the robot stage to.
+    from carefulness.bench.outcomes import TOLERANCES
+
+    a = run(mode, fill, cup=(0.77, -0.12, DEFAULT_CUP_POS[2]), record_every=10, with_track=False)
+    b = run(mode, fill, cup=(0.77, -0.12, DEFAULT_CUP_POS[2]), record_every=20, with_track=False, timestep=0.001)
+    assert b.n_steps > 1.9 * a.n_steps
+    assert a.n_spilled == b.n_spilled and a.placed and b.placed
+    assert a.planned_duration_s == b.planned_duration_s
+    assert a.torque_violations == b.torque_violations == 0 and a.env_contact_steps == b.env_contact_steps == 0
+    for k in ("peak_cup_tilt_deg", "peak_gripper_tilt_deg", "cup_final_tilt_deg", "cup_error_m"):
+        assert abs(getattr(a, k) - getattr(b, k)) <= TOLERANCES[k], k
+    if mode == "not_careful":
+        assert a.n_spilled > 0  # the comparison has teeth: the careless full cup spills at both steps

@@ -8,6 +8,7 @@ from hypothesis import strategies as st
 from proxsuite import proxqp
 
 from _robot_sim import make_sim
+from carefulness.robot.model import TIMESTEP
 from carefulness.robot.qp.controller import BOX_QP, UNCONSTRAINED, QPController, TaskTarget
 from carefulness.robot.qp.limits import acceleration_bounds
 from carefulness.robot.qp.tasks import task_acceleration, torque_hessian
@@ -30,7 +31,7 @@ def test_reaches_targets_within_5mm_and_careful_stays_upright(sim, mode):
         start, _ = sim.tool()
         traj = point_to_point(start, start + off, GRASP_ROT, mode)
         ctrl = QPController(sim.dyn, mode, q_posture=sim.q)
-        log = sim.run(ctrl, lambda t: traj(t)[0], int((traj.duration + 0.4) * 1000))
+        log = sim.run(ctrl, lambda t: traj(t)[0], round((traj.duration + 0.4) / TIMESTEP))
         pos, _ = sim.tool()
         assert np.linalg.norm(pos - (start + off)) < 5e-3
         assert log["fallback"] == 0

@@ -7,6 +7,7 @@ import pytest
 import yaml
 
 from _robot_sim import make_sim
+from carefulness.robot.model import TIMESTEP
 from carefulness.robot.qp.controller import QPController
 from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
 from carefulness.errors import ConfigError, RobotModelError
@@ -86,7 +87,7 @@ def test_careful_pick_and_place_moves_the_cup_upright(mode):
     start, _ = sim.tool()
     traj = pick_and_place(start, np.array(DEFAULT_CUP_POS), np.array(DEFAULT_PLACE_POS), GRASP_ROT, mode)
     ctrl = QPController(sim.dyn, mode, q_posture=sim.q)
-    log = sim.run(ctrl, lambda t: traj(t)[0], int((traj.duration + 0.3) * 1000), gripper_fn=lambda t: traj(t)[1])
+    log = sim.run(ctrl, lambda t: traj(t)[0], round((traj.duration + 0.3) / TIMESTEP), gripper_fn=lambda t: traj(t)[1])
     cup = sim.data.body("cup")
     assert log["fallback"] == 0
     assert np.linalg.norm(cup.xpos[:2] - np.array(DEFAULT_PLACE_POS)[:2]) < 0.04

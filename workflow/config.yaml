@@ -210,8 +210,19 @@ robot:
   pick_half_extent: [0.05, 0.05]
   # Place location on the shelf (robot frame, m).
   place: [0.8, 0.3]
-  # Recording period of the robot's track, in 1 ms physics steps.
-  record_every: 20
+  # Physics step and control period [s]: MuJoCo steps and the QP controller
+  # computes the torques every 2 ms (500 Hz; KUKA's FRI torque overlay runs
+  # at 1 to 5 ms). The demo cohort's outcome table at 0.001 agrees with this
+  # one within `carefulness bench outcomes`' tolerances (no spill or
+  # placement changed, peak tilts within 0.33 degrees, cups within 1 mm); at
+  # 0.004 it does not (peak tilts beyond 0.5 degrees in 5 % of the trials;
+  # measured with the grasp at 0.075). 0.002 halves
+  # the robot stage's cost of 0.001.
+  timestep: 0.002
+  # Sampling period of the robot's track in the recordings and of the
+  # outcomes' peak tilt, acceleration and furniture contact [s]: a whole
+  # number of timesteps.
+  record_period: 0.02
   # The two handling modes (robot/modes.py), picked by the classifier's label.
   # careful holds the gripper upright (the full 6-D pose task) with lower
   # gains and slower motions; not_careful tracks the position only, faster.
@@ -269,7 +280,7 @@ robot:
     # level with it and the arm's collision cover reaches 6 cm below the
     # wrist: keep it above the table (robot_outcomes counts the trials in
     # which the robot touched the table or the shelf).
-    grasp_height: 0.075
+    grasp_height: 0.08
     # Stand-off behind the cup (along -x) before moving in, and after
     # releasing it [m].
     approach_offset: 0.14

@@ -2,7 +2,8 @@
 
 For a sample of trials (from ``results/trials.parquet`` when given, else
 synthetic reaches), times the paper classifier's streaming ``step`` over the
-trial at the capture rate, then one simulated pick and place at 1 kHz in the
+trial at the capture rate, then one simulated pick and place (physics and control every
+:data:`~carefulness.robot.model.TIMESTEP`) in the
 decided mode and the trial's fill (the library's default modes and task
 timing, which a test keeps equal to ``workflow/config.yaml``), whose result
 carries the summed wall time of the control steps (Pinocchio + QP) and of
@@ -66,6 +67,7 @@ def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: i
     import mujoco
 
     from carefulness.belief import PaperClassifier
+    from carefulness.robot.model import TIMESTEP
     from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
     from carefulness.robot.pick_place import FILL_LEVELS, simulate_pick_place
     from carefulness.robot.scene import DEFAULT_CUP_POS, DEFAULT_PLACE_POS, build_scene
@@ -125,8 +127,9 @@ def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: i
     med = {k: float(np.median([r[k] for r in rows])) for k in parts}
     total = med["classifier_s"] + med["robot_total_s"]
     return {
-        "what": "per-trial cost of replay: classifier (streaming, capture rate), controller (Pinocchio + QP, 1 kHz), "
-                "physics (mj_step, 1 kHz), other (the simulation loop's bookkeeping); medians over trials",
+        "what": "per-trial cost of replay: classifier (streaming, capture rate), controller (Pinocchio + QP, every "
+                "physics step), physics (mj_step), other (the simulation loop's bookkeeping); medians over trials",
+        "timestep_s": TIMESTEP,
         "n_trials": len(rows),
         "median_per_trial_s": med,
         "share_of_trial": {k: med[k] / total for k in ("classifier_s", "controller_s", "physics_s", "other_s")},

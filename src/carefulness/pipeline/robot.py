@@ -1,7 +1,7 @@
 """Robot (``workflow/rules/robot.smk``): after each trial the simulated iiwa handles the cup as the classifier decided.
 
-When the recorded motion ends, the simulated KUKA iiwa 14 (1 kHz physics,
-one QP per step) picks the cup, filled as in the trial, where the person left
+When the recorded motion ends, the simulated KUKA iiwa 14 (MuJoCo physics
+and one QP every ``robot.timestep``) picks the cup, filled as in the trial, where the person left
 it (:func:`cup_position`) and places it at ``robot.place``, in the mode the
 ``robot.classifier`` decided. One Rerun recording per trial (the person, the
 beliefs and the robot on one timeline) and one outcome row per trial.
@@ -23,7 +23,7 @@ from carefulness.io.tables import read_parquet, write_parquet
 from carefulness.progress import progress
 from carefulness.record import BLUEPRINT_FILE, ObjectShape, RobotTrack, record_trial, write_blueprint
 from carefulness.robot.modes import modes_from_config
-from carefulness.robot.pick_place import simulate_pick_place
+from carefulness.robot.pick_place import record_steps, simulate_pick_place
 from carefulness.robot.scene import SHELF_TOP_Z, TABLE_TOP_Z
 from carefulness.robot.trajectory import TaskParams
 from carefulness.pipeline.manifest import NO_TRIALS
@@ -108,7 +108,8 @@ def robot_participant(
     modes: Mapping[str, Any] = modes_from_config(get(cfg, "robot"))
     task_params = TaskParams.from_config(get(cfg, "robot"))
     place = tuple(float(v) for v in get(cfg, "robot.place")) + (SHELF_TOP_Z,)
-    record_every = int(get(cfg, "robot.record_every"))
+    timestep = float(get(cfg, "robot.timestep"))
+    record_every = record_steps(float(get(cfg, "robot.record_period")), timestep)
     fills = {name: c.fill for name, c in conditions(cfg).items()}
     objects = {name: ObjectShape.from_config(name, entry) for name, entry in (cfg.get("objects") or {}).items()}
     rrd_dir.mkdir(parents=True, exist_ok=True)
@@ -131,7 +132,7 @@ def robot_participant(
             cup = cup_position(final_xy, task, cfg)
             t0 = time.perf_counter()
             res = simulate_pick_place(modes[mode], fills[c], cup, place, task_params=task_params,
-                                      record_every=record_every, with_track=True)
+                                      record_every=record_every, with_track=True, timestep=timestep)
             t_sim = time.perf_counter() - t0
             record_trial(
                 rrd_dir / o / c / f"{t}.rrd",

@@ -28,6 +28,7 @@ __all__ = [
     "ARM_JOINTS",
     "FLANGE_SITE",
     "SPEED_LIMIT_NUMERIC",
+    "TIMESTEP",
     "ArmBody",
     "ArmFacts",
     "arm_mjcf",
@@ -42,6 +43,10 @@ ARM_JOINTS: tuple[str, ...] = tuple(f"joint{i}" for i in range(1, 8))
 FLANGE_SITE = "flange"
 #: Name of the numeric custom field holding the joint speed limits [rad/s].
 SPEED_LIMIT_NUMERIC = "max_joint_speed_rad_s"
+#: Physics step and control period [s] (500 Hz: the period of KUKA's FRI torque overlay ranges 1 to 5 ms;
+#: the robot stage's outcome table at 1 ms agrees with this one within carefulness.bench.outcomes' tolerances,
+#: at 4 ms it does not).
+TIMESTEP = 0.002
 
 DEFAULT_ARMATURE = 0.1  # kg m^2, reflected rotor inertia (same value on every joint)
 DEFAULT_DAMPING = 0.5  # N m s / rad, viscous joint damping
@@ -176,7 +181,7 @@ def build_arm_spec(
     *,
     armature: float = DEFAULT_ARMATURE,
     damping: float = DEFAULT_DAMPING,
-    timestep: float = 0.001,
+    timestep: float = TIMESTEP,
 ) -> mujoco.MjSpec:
     """The arm alone, as an MjSpec, fixed to the world at the origin.
 
@@ -186,11 +191,14 @@ def build_arm_spec(
     Actuators are ``motor`` actuators (gear 1) with the data-sheet torque
     limits as ``ctrlrange`` and as the joint ``actuatorfrcrange``. The joint
     speed limits are stored as the custom numeric ``max_joint_speed_rad_s``.
-    A site ``flange`` marks the tool flange on link7.
+    A site ``flange`` marks the tool flange on link7. ``timestep`` [s]: the
+    physics step (:data:`TIMESTEP`).
     """
     facts = facts or load_facts()
     if armature < 0 or damping < 0:
         raise RobotModelError("armature and damping must be non-negative")
+    if not (isinstance(timestep, (int, float)) and 0 < timestep <= 0.01):
+        raise RobotModelError(f"timestep must be in (0, 0.01] s, got {timestep!r}")
     spec = mujoco.MjSpec()
     spec.modelname = facts.robot
     spec.compiler.degree = False

@@ -2,7 +2,8 @@
 
 :func:`simulate_pick_place` builds the workcell (optionally with the liquid
 proxy in the cup), runs the QP controller (:mod:`carefulness.robot.qp`) in
-MuJoCo physics at 1 kHz along the pick-and-place trajectory of the requested
+MuJoCo physics (a QP and a physics step every :data:`~carefulness.robot.model.TIMESTEP`,
+2 ms) along the pick-and-place trajectory of the requested
 mode and returns a :class:`PickPlaceResult`: outcome (cup error at the place,
 tilt, spilled fraction), timing, controller statistics and a sampled
 :class:`PickPlaceTrack` of the bodies (plain arrays; turn it into a recording
@@ -31,6 +32,7 @@ from carefulness.errors import RobotModelError
 from carefulness.robot.cup import CUP, CUP_BODY
 from carefulness.robot.dynamics import ArmDynamics
 from carefulness.robot.liquid import LiquidParams, liquid_body_ids, spilled_mask
+from carefulness.robot.model import TIMESTEP
 from carefulness.robot.modes import MODE_NAMES, ModeParams
 from carefulness.robot.qp.controller import QPController, TaskTarget
 from carefulness.robot.scene import (
@@ -48,7 +50,7 @@ from carefulness.robot.trajectory import TaskParams, pick_and_place
 
 __all__ = [
     "FILL_LEVELS", "REST_ANGULAR_SPEED", "REST_HOLD_S", "REST_SPEED", "SETTLE_AFTER_S", "PickPlaceResult", "PickPlaceTrack", "clear_cache", "demo_runs",
-    "simulate_pick_place",
+    "record_steps", "simulate_pick_place",
 ]
 
 #: Fill level per condition (fraction of the cup's inner height).
@@ -232,7 +234,7 @@ class _Cell:
     furniture: list[tuple[str, tuple[float, ...], tuple[float, ...], tuple[int, ...]]]  # PickPlaceTrack.furniture
 
 
-_CELLS: dict[LiquidParams | None, _Cell] = {}
+_CELLS: dict[tuple[LiquidParams | None, float], _Cell] = {}
 
 
 def clear_cache() -> None:
@@ -240,20 +242,21 @@ def clear_cache() -> None:
     _CELLS.clear()
 
 
-def _cell(lp: LiquidParams | None) -> _Cell:
-    """The workcell with liquid ``lp`` (None: an empty cup), compiled once per configuration.
+def _cell(lp: LiquidParams | None, timestep: float) -> _Cell:
+    """The workcell with liquid ``lp`` (None: an empty cup) stepping ``timestep`` [s], compiled once per
+    configuration.
 
     It is always built with the cup at :data:`DEFAULT_CUP_POS` (the liquid
     settled there) and the place mark at :data:`DEFAULT_PLACE_POS`; a run moves
     the cup, the liquid and the mark to its own positions (:func:`_place`), so
     a run's numbers never depend on the runs before it.
     """
-    cell = _CELLS.get(lp)
+    cell = _CELLS.get((lp, timestep))
     if cell is not None:
         return cell
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        scene = build_scene(DEFAULT_CUP_POS, DEFAULT_PLACE_POS, liquid=lp)
+        scene = build_scene(DEFAULT_CUP_POS, DEFAULT_PLACE_POS, liquid=lp, timestep=timestep)
     m = scene.model
     # Bodies at rest (the cup and its liquid on the table before the grasp and after the place) sleep:
     # MuJoCo skips them until something touches them. Only this simulation's own model: a body moved
@@ -277,8 +280,20 @@ def _cell(lp: LiquidParams | None) -> _Cell:
         robot_env=_sides(np.isin(m.geom_bodyid, rec_bodies), m.geom_bodyid == 0),
         furniture=_furniture(m),
     )
-    _CELLS[lp] = cell
+    _CELLS[(lp, timestep)] = cell
     return cell
+
+
+def record_steps(period_s: float, timestep: float = TIMESTEP) -> int:
+    """The track's sampling period ``period_s`` [s] in physics steps of ``timestep`` [s] (``record_every``).
+
+    Raises :class:`RobotModelError` unless it is a positive whole number of steps.
+    """
+    n = round(period_s / timestep) if timestep > 0 else 0
+    if n < 1 or abs(n * timestep - period_s) > 1e-9:
+        raise RobotModelError(f"the recording period {period_s} s must be a positive whole number of physics steps "
+                              f"of {timestep} s (robot.record_period and robot.timestep in the config)")
+    return int(n)
 
 
 def _place(cell: _Cell, cup_pos: np.ndarray, place_pos: np.ndarray) -> mujoco.MjData:
@@ -343,6 +358,7 @@ def simulate_pick_place(
     with_track: bool = True,
     box_first: bool = True,
     stop_when_settled: bool = True,
+    timestep: float = TIMESTEP,
 ) -> PickPlaceResult:
     """Simulate one pick and place of the cup in ``mode`` with the cup filled to ``fill_fraction``.
 
@@ -356,14 +372,15 @@ def simulate_pick_place(
     timing and geometry of the task (``TaskParams.from_config(robot_cfg)``);
     ``liquid_params``: the sphere proxy (default :class:`LiquidParams`; its
     ``fill_fraction`` is replaced by ``fill_fraction``); ``record_every``:
-    track sampling period in physics steps (1 ms each); ``with_track``: keep
+    track sampling period in physics steps (``timestep`` each; :func:`record_steps`); ``with_track``: keep
     the sampled track; ``box_first``: the controller's shortcut
     (:class:`~carefulness.robot.qp.controller.QPController`; False hands every
     step to ProxSuite, for comparisons); ``stop_when_settled``: end the run at
     the task's end when the released cup has been at rest for :data:`REST_HOLD_S`
     by then, else as soon as it has, at most :data:`SETTLE_AFTER_S` after the
     task (False: always simulate the whole :data:`SETTLE_AFTER_S`; the outcome
-    is the same, the track longer). Physics at 1 kHz, one QP per physics step.
+    is the same, the track longer); ``timestep`` [s]: the physics step and control period
+    (:data:`~carefulness.robot.model.TIMESTEP`), one QP per physics step.
 
     The compiled workcell is kept per liquid configuration (:func:`clear_cache`
     forgets it): a run moves the cup and its liquid to ``cup_pos`` and starts
@@ -388,14 +405,16 @@ def simulate_pick_place(
     place_xyz = np.array(place_pos, float).reshape(-1)
     if cup_xyz.shape != (3,) or place_xyz.shape != (3,) or not np.all(np.isfinite([*cup_xyz, *place_xyz])):
         raise RobotModelError("cup_pos and place_pos must be finite 3-vectors [m]")
-    cell = _cell(lp if lp.count() > 0 else None)
+    if isinstance(timestep, bool) or not isinstance(timestep, (int, float)) or not 0 < timestep <= 0.01:
+        raise RobotModelError(f"timestep must be in (0, 0.01] s, got {timestep!r}")
+    cell = _cell(lp if lp.count() > 0 else None, float(timestep))
     scene, dyn = cell.scene, cell.dyn
     m = scene.model
     d = _place(cell, cup_xyz, place_xyz)
     dyn.reset_data()
     qa, va = _index(scene.arm_qpos_adr), _index(scene.arm_dof_adr)
     act, gact = _index(scene.arm_actuators), scene.gripper_actuator
-    ctrl = QPController(dyn, params, q_posture=d.qpos[qa].copy(), box_first=box_first)
+    ctrl = QPController(dyn, params, dt=m.opt.timestep, q_posture=d.qpos[qa].copy(), box_first=box_first)
     site = d.site(scene.tool_site)
     start = site.xpos.copy()
     traj = pick_and_place(start, cup_xyz, place_xyz, GRASP_ROT, params, task_params)
@@ -557,21 +576,22 @@ def simulate_pick_place(
 
 
 def demo_runs(
-    modes: Mapping[str, ModeParams], task_params: TaskParams, *, record_every: int = 20
+    modes: Mapping[str, ModeParams], task_params: TaskParams, *, record_every: int = 10,
+    timestep: float = TIMESTEP,
 ) -> dict[str, PickPlaceResult]:
     """The robot demo: one careful and one not-careful pick and place of a full cup, with tracks.
 
     ``modes`` holds ``careful`` and ``not_careful`` (``modes_from_config(robot_cfg)``);
     the cup starts at :data:`~carefulness.robot.scene.DEFAULT_CUP_POS` filled to
     ``FILL_LEVELS["full"]`` and goes to :data:`~carefulness.robot.scene.DEFAULT_PLACE_POS`;
-    ``record_every``: track sampling period [physics steps]. Returns the two
-    results by mode name (careful first).
+    ``record_every``: track sampling period [physics steps of ``timestep``
+    seconds]. Returns the two results by mode name (careful first).
     """
     missing = [m for m in MODE_NAMES if m not in modes]
     if missing:
         raise RobotModelError(f"demo_runs needs the modes {list(MODE_NAMES)}; missing {missing}")
     return {
         name: simulate_pick_place(modes[name], FILL_LEVELS["full"], DEFAULT_CUP_POS, DEFAULT_PLACE_POS,
-                                  task_params=task_params, record_every=record_every)
+                                  task_params=task_params, record_every=record_every, timestep=timestep)
         for name in MODE_NAMES
     }

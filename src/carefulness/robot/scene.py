@@ -28,7 +28,7 @@ from carefulness.errors import RobotModelError
 from carefulness.robot.cup import CUP, CupGeometry, add_cup
 from carefulness.robot.ik import solve_ik
 from carefulness.robot.liquid import LiquidParams, add_liquid, settle_liquid
-from carefulness.robot.model import ARM_JOINTS, FLANGE_SITE, arm_mjcf
+from carefulness.robot.model import ARM_JOINTS, FLANGE_SITE, TIMESTEP, arm_mjcf
 
 __all__ = [
     "DEFAULT_CUP_POS",
@@ -170,8 +170,9 @@ def build_scene(
     with_cup: bool = True,
     cup: CupGeometry = CUP,
     liquid: LiquidParams | None = None,
+    timestep: float = TIMESTEP,
 ) -> Scene:
-    """Compile the workcell.
+    """Compile the workcell, its physics stepping ``timestep`` [s] (:data:`~carefulness.robot.model.TIMESTEP`).
 
     ``cup_pos`` [m] is where the cup's base stands (default on the table at
     (0.8, -0.15)); ``place_pos`` [m] marks the placing spot (default on the
@@ -181,7 +182,7 @@ def build_scene(
     keyframes. Raises :class:`RobotModelError` on bad positions or options.
     """
     # Start from the MJCF text, as Pinocchio does, so both engines read the same numbers.
-    spec = mujoco.MjSpec.from_string(arm_mjcf())
+    spec = mujoco.MjSpec.from_string(arm_mjcf(timestep=timestep))
     spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
     spec.option.impratio = 10.0
     world = spec.worldbody

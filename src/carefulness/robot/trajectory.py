@@ -57,9 +57,12 @@ class TaskParams:
 
     In the side grasp the wrist is level with the grasp point, and the coarse
     collision cover of the arm (a 6 cm sphere at the flange) reaches 6 cm
-    below it: ``grasp_height`` 0.075 keeps it 1.5 cm above the table (at
-    0.055 the wrist pressed on the table with 200 to 440 N in 6 of the 9
-    positions of the pick grid). ``reorient_time`` 0.4 lets the not-careful
+    below it: ``grasp_height`` 0.08 keeps every collision sphere of the arm
+    at least 4.7 mm above the table over the pick grid, in both modes, full
+    or empty (measured with ``mj_geomDistance``). At 0.075 the far row of the
+    grid (cup 5 cm further from the robot) left 1.5 mm and ``link6`` grazed
+    the table there; at 0.055 the wrist pressed on the table with 200 to
+    440 N in 6 of the 9 positions. ``reorient_time`` 0.4 lets the not-careful
     mode's free orientation come back upright before the cup is lowered
     (with 0.2 the gripper opened tilted by up to 9 degrees and dragged the
     empty cup over as it withdrew).
@@ -76,7 +79,7 @@ class TaskParams:
     mean_speed: float = 0.5
     min_duration: float = 0.3
     grip_time: float = 0.25
-    grasp_height: float = 0.075
+    grasp_height: float = 0.08
     approach_offset: float = 0.14
     lift: float = 0.10
     place_clearance: float = 0.004

@@ -52,6 +52,7 @@ from proxsuite import proxqp
 
 from carefulness.errors import RobotModelError
 from carefulness.robot.dynamics import ArmDynamics
+from carefulness.robot.model import TIMESTEP
 from carefulness.robot.modes import CAREFUL, ModeParams
 from carefulness.robot.qp.limits import AccelerationBounds, TorqueBox
 from carefulness.robot.qp.tasks import Objective, TaskTarget
@@ -64,7 +65,7 @@ _SOLVED_NAME = _SOLVED.name
 UNCONSTRAINED = "unconstrained"
 #: The status of a step whose box-constrained relaxation (acceleration bounds active) met the torque limits.
 BOX_QP = "box_qp"
-# Looked up once (the control step runs at 1 kHz; module attribute lookups add up).
+# Looked up once (the control step runs at 500 Hz; module attribute lookups add up).
 _perf = time.perf_counter
 _isfinite = math.isfinite
 _abs, _maximum, _minimum, _multiply, _subtract = np.abs, np.maximum, np.minimum, np.multiply, np.subtract
@@ -133,7 +134,7 @@ class QPController:
         dynamics: ArmDynamics,
         params: ModeParams = CAREFUL,
         *,
-        dt: float = 0.001,
+        dt: float = TIMESTEP,
         q_posture: np.ndarray | None = None,
         qd_max: np.ndarray | None = None,
         tau_max: np.ndarray | None = None,
