@@ -180,6 +180,21 @@ def test_box_qp_steps_skip_proxsuite_and_torque_bounds_use_it(sim):
     assert again.status == "PROXQP_SOLVED" and weak.n_proxsuite == 2
 
 
+def test_a_joint_beyond_its_limit_is_solved_by_proxsuite_not_the_box_qp(sim):
+    # Its acceleration interval collapses onto the braking bound, which mju_boxQP refuses (it needs upper >
+    # lower): the step goes to ProxSuite, and brakes the joint back towards its range.
+    q = np.array([0.2, 0.4, -0.2, -1.2, 0.3, 0.8, 0.1])
+    sim.scene.reset(sim.data, q)
+    pos, rot = sim.tool()
+    ctrl = QPController(sim.dyn, CAREFUL, q_posture=q)
+    beyond = q.copy()
+    beyond[3] = ctrl.q_max[3] + 0.2
+    out = ctrl.step(beyond, np.zeros(7), TaskTarget(pos=pos, rot=rot))
+    assert out.status == "PROXQP_SOLVED" and not out.fallback and ctrl.n_proxsuite == 1
+    assert np.all(np.isfinite(out.tau)) and np.all(np.abs(out.tau) <= ctrl.tau_max + 1e-9)
+    assert out.qdd[3] < 0
+
+
 @settings(max_examples=300, deadline=None)
 @given(seed=st.integers(0, 2**32 - 1), scale=st.floats(-2.0, 3.0))
 def test_mju_box_qp_answers_inside_its_box(seed: int, scale: float) -> None:

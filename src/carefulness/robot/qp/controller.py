@@ -288,9 +288,9 @@ class QPController:
         H, g, Ft, F = self._H, self._g, self._Ft, self._F
         Ft.dot(F, out=H)
         self._Lt.dot(y, out=g)
-        self._accel_bounds(self._yw, self._lb_qdd, self._ub_qdd)
+        open_box = self._accel_bounds(self._yw, self._lb_qdd, self._ub_qdd)
         z_qdd, z_tau = self._z_qdd, self._z_tau
-        if self.box_first:
+        if self.box_first and open_box:  # a joint beyond a limit collapses its interval: ProxSuite takes it
             # The QP without its torque inequality (warm-started from the last step's qdd; reads H's lower
             # triangle) ...
             n_free = _box_qp(z_qdd, self._box_R, None, H, g, self._lb_qdd, self._ub_qdd)

@@ -84,8 +84,13 @@ class AccelerationBounds:
         self._S_plo, self._S_phi, self._S_vlo, self._S_vhi = (self._S[7 * i:7 * i + 7] for i in range(4))
         self._S_gap = self._S[28:]
 
-    def update(self, w: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> None:
-        """Write the bounds at the state ``w = [q (7), qd (7), 1]`` into ``lo``, ``hi`` (7,) [rad/s^2]."""
+    def update(self, w: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
+        """Write the bounds at the state ``w = [q (7), qd (7), 1]`` into ``lo``, ``hi`` (7,) [rad/s^2].
+
+        Returns whether every interval is open (``hi > lo``): False where a joint
+        at or beyond a limit collapsed its interval onto one value (a box QP
+        solver that needs ``hi > lo``, as ``mju_boxQP`` does, cannot take it).
+        """
         self._K.dot(w, out=self._S)
         np.maximum(self._S_plo, self._S_vlo, out=lo)
         np.minimum(self._S_phi, self._S_vhi, out=hi)
@@ -96,6 +101,8 @@ class AccelerationBounds:
                 vel_horizon=self.vel_horizon,
             )
             lo[:], hi[:] = lo_r, hi_r
+            return bool(np.all(hi > lo))
+        return True  # each gap is at least 1e-6 and the other pairs cannot cross: every interval is open
 
 
 class TorqueBox:
