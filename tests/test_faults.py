@@ -494,7 +494,9 @@ def _interrupt(logs: Path, results: Path, sig: int, when, whole_group: bool) -> 
             os.killpg(proc.pid, sig)
         else:  # `kill <pid>` of snakemake: it stops its jobs itself
             proc.send_signal(sig)
-    out = proc.communicate(timeout=300)[0]
+    # SIGTERM: snakemake finishes its running jobs before it exits ("Will exit after finishing currently running
+    # jobs"); a fit job can take minutes on two cores under the rest of the suite, and once took over 300 s
+    out = proc.communicate(timeout=900)[0]
     if whole_group:
         try:
             os.killpg(proc.pid, signal.SIGKILL)
