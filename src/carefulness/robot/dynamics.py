@@ -31,7 +31,7 @@ from carefulness.robot.scene import GRIPPER_PREFIX, Scene
 __all__ = ["ArmDynamics", "DynTerms", "RigidPayload", "mujoco_arm_terms", "payload_from_mujoco"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-# Looked up once (compute runs at every 2 ms physics step).
+# Looked up once (compute runs at every control step).
 _all_terms, _update_frame = pin.computeAllTerms, pin.updateFramePlacement
 _frame_jacobian, _frame_acc = pin.getFrameJacobian, pin.getFrameClassicalAcceleration
 

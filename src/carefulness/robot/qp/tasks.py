@@ -55,7 +55,7 @@ __all__ = [
     "torque_hessian",
 ]
 
-# Looked up once (the end-effector task is updated at every control step, 500 Hz).
+# Looked up once (the end-effector task is updated at every control step).
 _subtract, _multiply, _dot, _log3 = np.subtract, np.multiply, np.dot, pin.log3
 
 #: The shared read-only zero vector: a target field that *is* this object is known to be zero, so the
@@ -74,7 +74,7 @@ class TaskTarget:
     orientation (3, 3) with angular velocity [rad/s] and acceleration [rad/s^2] (None: no orientation task).
 
     The controller only reads it, within :meth:`QPController.step`; a control loop may keep one target and
-    assign its fields at every step (cheaper than a new object per step at 500 Hz). The arrays are not
+    assign its fields at every step (cheaper than a new object per step). The arrays are not
     copied: assign new arrays (or rows of precomputed ones) rather than writing into them in place.
     """
 
