@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 
 from carefulness.errors import RobotModelError
-from carefulness.robot.model import ARM_JOINTS, TIMESTEP, arm_mjcf, build_arm_spec, default_facts_path, load_facts
+from carefulness.robot.model import (
+    ARM_JOINTS, TIMESTEP, arm_mjcf, build_arm_spec, check_timestep, default_facts_path, load_facts,
+)
 
 #: The project's shared robot facts, beside the repository (``../shared``); a user's clone has no such folder.
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "robots" / "iiwa14.yaml"
@@ -69,3 +71,12 @@ def test_facts_are_parsed_once_per_version_of_the_file(tmp_path):
     f.write_text("bodies: [unclosed\n")
     with pytest.raises(RobotModelError, match="not valid YAML"):
         load_facts(f)
+
+
+def test_the_timestep_is_a_number_of_seconds_in_range():
+    assert check_timestep(np.float64(0.002)) == 0.002 and build_arm_spec(timestep=0.001).option.timestep == 0.001
+    for bad in (0.0, -0.001, 0.02, True, "0.002", None, float("nan")):
+        with pytest.raises(RobotModelError, match="timestep"):
+            check_timestep(bad)
+    with pytest.raises(RobotModelError, match="timestep"):
+        build_arm_spec(timestep=0.05)

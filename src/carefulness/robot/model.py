@@ -33,6 +33,7 @@ __all__ = [
     "ArmFacts",
     "arm_mjcf",
     "build_arm_spec",
+    "check_timestep",
     "default_facts_path",
     "load_facts",
 ]
@@ -176,6 +177,13 @@ def _parse_facts(p: Path, mtime_ns: int, size: int) -> ArmFacts:
     return ArmFacts(str(raw.get("robot", "iiwa14")), tuple(bodies), home, torque, speed)
 
 
+def check_timestep(timestep: object) -> float:
+    """``timestep`` [s] as a float; raises :class:`RobotModelError` unless it is a number in (0, 0.01]."""
+    if isinstance(timestep, bool) or not isinstance(timestep, (int, float, np.floating)) or not 0 < timestep <= 0.01:
+        raise RobotModelError(f"timestep must be a number of seconds in (0, 0.01], got {timestep!r}")
+    return float(timestep)
+
+
 def build_arm_spec(
     facts: ArmFacts | None = None,
     *,
@@ -197,8 +205,7 @@ def build_arm_spec(
     facts = facts or load_facts()
     if armature < 0 or damping < 0:
         raise RobotModelError("armature and damping must be non-negative")
-    if not (isinstance(timestep, (int, float)) and 0 < timestep <= 0.01):
-        raise RobotModelError(f"timestep must be in (0, 0.01] s, got {timestep!r}")
+    timestep = check_timestep(timestep)
     spec = mujoco.MjSpec()
     spec.modelname = facts.robot
     spec.compiler.degree = False

@@ -32,7 +32,7 @@ from carefulness.errors import RobotModelError
 from carefulness.robot.cup import CUP, CUP_BODY
 from carefulness.robot.dynamics import ArmDynamics
 from carefulness.robot.liquid import LiquidParams, liquid_body_ids, spilled_mask
-from carefulness.robot.model import TIMESTEP
+from carefulness.robot.model import TIMESTEP, check_timestep
 from carefulness.robot.modes import MODE_NAMES, ModeParams
 from carefulness.robot.qp.controller import QPController, TaskTarget
 from carefulness.robot.scene import (
@@ -405,9 +405,7 @@ def simulate_pick_place(
     place_xyz = np.array(place_pos, float).reshape(-1)
     if cup_xyz.shape != (3,) or place_xyz.shape != (3,) or not np.all(np.isfinite([*cup_xyz, *place_xyz])):
         raise RobotModelError("cup_pos and place_pos must be finite 3-vectors [m]")
-    if isinstance(timestep, bool) or not isinstance(timestep, (int, float)) or not 0 < timestep <= 0.01:
-        raise RobotModelError(f"timestep must be in (0, 0.01] s, got {timestep!r}")
-    cell = _cell(lp if lp.count() > 0 else None, float(timestep))
+    cell = _cell(lp if lp.count() > 0 else None, check_timestep(timestep))
     scene, dyn = cell.scene, cell.dyn
     m = scene.model
     d = _place(cell, cup_xyz, place_xyz)
