@@ -215,9 +215,9 @@ robot:
   # at 1 to 5 ms). The demo cohort's outcome table at 0.001 agrees with this
   # one within `carefulness bench outcomes`' tolerances (no spill or
   # placement changed, peak tilts within 0.4 degrees, cups within 1 mm); at
-  # 0.004 it does not (peak tilts beyond 0.5 degrees in 5 % of the trials;
-  # measured with the grasp at 0.075). 0.002 halves
-  # the robot stage's cost of 0.001.
+  # 0.004 it does not (peak tilts beyond 0.5 degrees in 5 % of the trials,
+  # measured with the grasp at 0.075). 0.002 halves the robot stage's cost
+  # of 0.001.
   timestep: 0.002
   # Sampling period of the robot's track in the recordings and of the
   # outcomes' peak tilt, acceleration and furniture contact [s]: a whole
