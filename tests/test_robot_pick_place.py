@@ -3,15 +3,17 @@
 import dataclasses
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
+import yaml
 
 from carefulness.errors import RobotModelError
 from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
 from carefulness.robot.model import TIMESTEP
 from carefulness.robot.pick_place import (
-    SETTLE_AFTER_S, FILL_LEVELS, clear_cache, demo_runs, record_steps, simulate_pick_place,
+    SETTLE_AFTER_S, FILL_LEVELS, clear_cache, demo_runs, record_steps, simulate_pick_place, timing_from_config,
 )
 from carefulness.robot.scene import DEFAULT_CUP_POS, DEFAULT_PLACE_POS
 from carefulness.robot.trajectory import TaskParams
@@ -198,6 +200,11 @@ def test_the_gripper_cup_contact_test_sees_only_contacts_between_the_two():
 
 def test_the_recording_period_is_a_whole_number_of_physics_steps():
     assert record_steps(0.02, 0.002) == 10 and record_steps(0.02, 0.001) == 20
+    # the workflow's config gives the library's defaults (the benches and the tests run with them)
+    cfg = yaml.safe_load((Path(__file__).resolve().parents[1] / "workflow" / "config.yaml").read_text())["robot"]
+    assert timing_from_config(cfg) == (TIMESTEP, 10)
+    with pytest.raises(RobotModelError, match="timestep"):
+        timing_from_config({**cfg, "timestep": "2 ms"})
     for bad in (0.005, 0.0, -0.02):
         with pytest.raises(RobotModelError, match="whole number of physics steps"):
             record_steps(bad, 0.002)

@@ -25,14 +25,14 @@ def demo(
     from carefulness.progress import progress
     from carefulness.record import RobotTrack, record_robot_runs
     from carefulness.robot.modes import modes_from_config
-    from carefulness.robot.pick_place import demo_runs, record_steps
+    from carefulness.robot.pick_place import demo_runs, timing_from_config
     from carefulness.robot.trajectory import TaskParams
 
     robot_cfg = get(load_config(config, None), "robot")
-    timestep = float(robot_cfg["timestep"])
+    timestep, record_every = timing_from_config(robot_cfg)
     with progress("robot demo", 1) as bar:
         results = demo_runs(modes_from_config(robot_cfg), TaskParams.from_config(robot_cfg),
-                            record_every=record_steps(float(robot_cfg["record_period"]), timestep), timestep=timestep)
+                            record_every=record_every, timestep=timestep)
         bar.advance(", ".join(f"{name}: spilled {r.spilled_fraction:.2f}" for name, r in results.items()))
     record_robot_runs(rrd, {name: RobotTrack.from_track(r.track) for name, r in results.items()},
                       application_id="carefulness:robot_demo")

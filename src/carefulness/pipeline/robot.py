@@ -23,7 +23,7 @@ from carefulness.io.tables import read_parquet, write_parquet
 from carefulness.progress import progress
 from carefulness.record import BLUEPRINT_FILE, ObjectShape, RobotTrack, record_trial, write_blueprint
 from carefulness.robot.modes import modes_from_config
-from carefulness.robot.pick_place import record_steps, simulate_pick_place
+from carefulness.robot.pick_place import simulate_pick_place, timing_from_config
 from carefulness.robot.scene import SHELF_TOP_Z, TABLE_TOP_Z
 from carefulness.robot.trajectory import TaskParams
 from carefulness.pipeline.manifest import NO_TRIALS
@@ -108,8 +108,7 @@ def robot_participant(
     modes: Mapping[str, Any] = modes_from_config(get(cfg, "robot"))
     task_params = TaskParams.from_config(get(cfg, "robot"))
     place = tuple(float(v) for v in get(cfg, "robot.place")) + (SHELF_TOP_Z,)
-    timestep = float(get(cfg, "robot.timestep"))
-    record_every = record_steps(float(get(cfg, "robot.record_period")), timestep)
+    timestep, record_every = timing_from_config(get(cfg, "robot"))
     fills = {name: c.fill for name, c in conditions(cfg).items()}
     objects = {name: ObjectShape.from_config(name, entry) for name, entry in (cfg.get("objects") or {}).items()}
     rrd_dir.mkdir(parents=True, exist_ok=True)

@@ -50,7 +50,7 @@ from carefulness.robot.trajectory import TaskParams, pick_and_place
 
 __all__ = [
     "FILL_LEVELS", "REST_ANGULAR_SPEED", "REST_HOLD_S", "REST_SPEED", "SETTLE_AFTER_S", "PickPlaceResult", "PickPlaceTrack", "clear_cache", "demo_runs",
-    "record_steps", "simulate_pick_place",
+    "record_steps", "simulate_pick_place", "timing_from_config",
 ]
 
 #: Fill level per condition (fraction of the cup's inner height).
@@ -289,11 +289,19 @@ def record_steps(period_s: float, timestep: float = TIMESTEP) -> int:
 
     Raises :class:`RobotModelError` unless it is a positive whole number of steps.
     """
-    n = round(period_s / timestep) if timestep > 0 else 0
+    timestep = check_timestep(timestep)
+    n = round(period_s / timestep)
     if n < 1 or abs(n * timestep - period_s) > 1e-9:
         raise RobotModelError(f"the recording period {period_s} s must be a positive whole number of physics steps "
                               f"of {timestep} s (robot.record_period and robot.timestep in the config)")
     return int(n)
+
+
+def timing_from_config(robot_cfg: Mapping[str, Any]) -> tuple[float, int]:
+    """``(timestep [s], record_every [steps])`` from the config's ``robot`` section (``timestep``,
+    ``record_period``): the arguments of the same names of :func:`simulate_pick_place` and :func:`demo_runs`."""
+    timestep = check_timestep(robot_cfg["timestep"])
+    return timestep, record_steps(float(robot_cfg["record_period"]), timestep)
 
 
 def _place(cell: _Cell, cup_pos: np.ndarray, place_pos: np.ndarray) -> mujoco.MjData:
