@@ -35,8 +35,9 @@ def _read(path: Path) -> pl.DataFrame:
 def after(tmp_path_factory) -> Path:
     cfg = yaml.safe_load((REPO / "workflow" / "config.yaml").read_text(encoding="utf-8"))["robot"]
     # The task and the physics step of the day the fixture was made (its grasp 5.5 cm above the cup's base, a
-    # 0.2 s reorient pause, 1 ms steps): the comparison is of the code, not of the settings, which have changed
-    # since (test_robot_pick_place compares the 2 ms step with 1 ms).
+    # 0.2 s reorient pause, 1 ms steps, a QP every step): the comparison is of the code, not of the settings,
+    # which have changed since (test_robot_pick_place compares the 2 ms step and the 4 ms control period with
+    # 1 ms and a QP every step).
     modes = modes_from_config(cfg)
     task = dataclasses.replace(TaskParams.from_config(cfg), grasp_height=0.055, reorient_time=0.2)
     timestep = 0.001
@@ -44,7 +45,7 @@ def after(tmp_path_factory) -> Path:
     rows = []
     for r in _read(BEFORE).iter_rows(named=True):
         res = simulate_pick_place(modes[r["mode"]], FILL_LEVELS[r["condition"]], (r["cup_x"], r["cup_y"], TABLE_TOP_Z),
-                                  place, task_params=task, with_track=False, timestep=timestep,
+                                  place, task_params=task, with_track=False, timestep=timestep, control_period=timestep,
                                   record_every=record_steps(cfg["record_period"], timestep))
         s = res.summary()
         rows.append({**{k: r[k] for k in (*KEY, "mode")}, **{k: s[k] for k in ROBOT_OUTCOME_FIELDS}})

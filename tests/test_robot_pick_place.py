@@ -11,9 +11,10 @@ import yaml
 
 from carefulness.errors import RobotModelError
 from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
-from carefulness.robot.model import TIMESTEP
+from carefulness.robot.model import CONTROL_PERIOD, TIMESTEP
 from carefulness.robot.pick_place import (
-    SETTLE_AFTER_S, FILL_LEVELS, clear_cache, demo_runs, record_steps, simulate_pick_place, timing_from_config,
+    SETTLE_AFTER_S, FILL_LEVELS, clear_cache, demo_runs, period_steps, record_steps, simulate_pick_place,
+    timing_from_config,
 )
 from carefulness.robot.scene import DEFAULT_CUP_POS, DEFAULT_PLACE_POS
 from carefulness.robot.trajectory import TaskParams
@@ -198,29 +199,49 @@ def test_the_gripper_cup_contact_test_sees_only_contacts_between_the_two():
         _sides(side == 1, side >= 1)
 
 
-def test_the_recording_period_is_a_whole_number_of_physics_steps():
+def test_the_recording_and_control_periods_are_whole_numbers_of_physics_steps():
     assert record_steps(0.02, 0.002) == 10 and record_steps(0.02, 0.001) == 20
+    assert period_steps(0.004, 0.002, what="control") == 2
     # the workflow's config gives the library's defaults (the benches and the tests run with them)
     cfg = yaml.safe_load((Path(__file__).resolve().parents[1] / "workflow" / "config.yaml").read_text())["robot"]
-    assert timing_from_config(cfg) == (TIMESTEP, 10)
+    assert timing_from_config(cfg) == {"timestep": TIMESTEP, "control_period": CONTROL_PERIOD, "record_every": 10}
     with pytest.raises(RobotModelError, match="timestep"):
         timing_from_config({**cfg, "timestep": "2 ms"})
+    with pytest.raises(RobotModelError, match="robot.control_period"):
+        timing_from_config({**cfg, "control_period": 0.003})
     for bad in (0.005, 0.0, -0.02):
         with pytest.raises(RobotModelError, match="whole number of physics steps"):
             record_steps(bad, 0.002)
     with pytest.raises(RobotModelError, match="timestep"):
         run("careful", "empty", timestep=0.0)
+    with pytest.raises(RobotModelError, match="control period"):
+        run("careful", "empty", control_period=0.001)  # shorter than the 2 ms physics step
+    with pytest.raises(RobotModelError, match="control period must be a number"):
+        run("careful", "empty", control_period="4 ms")
+
+
+def test_the_torques_are_held_between_control_steps():
+    # One QP every control period, the same torque for the physics steps between; the statistics count QPs.
+    r = run("careful", "empty", record_every=1, with_track=True)
+    assert r.n_control_steps == -(-r.n_steps // 2)
+    tau = r.track.joint_torque[: 2 * (len(r.track.joint_torque) // 2)]
+    assert np.array_equal(tau[0::2], tau[1::2]), "the torque changed between control steps"
+    assert np.all(np.any(tau[2::2] != tau[:-2:2], axis=1)), "a control step left the torque unchanged"
+    every = run("careful", "empty", record_every=1, control_period=0.002)
+    assert every.n_control_steps == every.n_steps
 
 
 @pytest.mark.parametrize(("mode", "fill"), [("not_careful", "full"), ("careful", "full")])
-def test_the_outcome_does_not_depend_on_halving_the_timestep(mode, fill):
-    # The default 2 ms step against 1 ms (twice the steps; the recording period the same 20 ms): the same spill,
-    # tilts and place, within the tolerances carefulness.bench.outcomes holds the robot stage to.
+def test_the_outcome_does_not_depend_on_halving_the_timestep_and_the_control_period(mode, fill):
+    # The default 2 ms step and 4 ms control period against 1 ms and a QP every step (twice the physics steps,
+    # four times the QPs; the recording period the same 20 ms): the same spill, tilts and place, within the
+    # tolerances carefulness.bench.outcomes holds the robot stage to.
     from carefulness.bench.outcomes import TOLERANCES
 
     a = run(mode, fill, cup=(0.77, -0.12, DEFAULT_CUP_POS[2]), record_every=10, with_track=False)
-    b = run(mode, fill, cup=(0.77, -0.12, DEFAULT_CUP_POS[2]), record_every=20, with_track=False, timestep=0.001)
-    assert b.n_steps > 1.9 * a.n_steps
+    b = run(mode, fill, cup=(0.77, -0.12, DEFAULT_CUP_POS[2]), record_every=20, with_track=False, timestep=0.001,
+            control_period=0.001)
+    assert b.n_steps > 1.9 * a.n_steps and b.n_control_steps > 3.8 * a.n_control_steps
     assert a.n_spilled == b.n_spilled and a.placed and b.placed
     assert a.planned_duration_s == b.planned_duration_s
     assert a.torque_violations == b.torque_violations == 0 and a.env_contact_steps == b.env_contact_steps == 0

@@ -210,15 +210,20 @@ robot:
   pick_half_extent: [0.05, 0.05]
   # Place location on the shelf (robot frame, m).
   place: [0.8, 0.3]
-  # Physics step and control period [s]: MuJoCo steps and the QP controller
-  # computes the torques every 2 ms (500 Hz; KUKA's FRI torque overlay runs
-  # at 1 to 5 ms). The demo cohort's outcome table at 0.001 agrees with this
-  # one within `carefulness bench outcomes`' tolerances (no spill or
-  # placement changed, peak tilts within 0.4 degrees, cups within 1 mm); at
-  # 0.004 it does not (peak tilts beyond 0.5 degrees in 5 % of the trials,
-  # measured with the grasp at 0.075). 0.002 halves the robot stage's cost
-  # of 0.001.
+  # Physics step [s]: MuJoCo steps every 2 ms. The demo cohort's outcome
+  # table at 0.001 agrees with this one within `carefulness bench outcomes`'
+  # tolerances (no spill or placement changed, peak tilts within 0.4 degrees,
+  # cups within 1 mm); at 0.004 it does not (peak tilts beyond 0.5 degrees in
+  # 5 % of the trials, measured with the grasp at 0.075). 0.002 halves the
+  # robot stage's cost of 0.001.
   timestep: 0.002
+  # Control period [s]: the QP controller computes the torques every 4 ms
+  # (250 Hz; KUKA's FRI torque overlay runs at 1 to 5 ms) and they are held
+  # between; a whole number of timesteps. The demo cohort's outcome table
+  # with a QP every 2 ms agrees with this one within the same tolerances (no
+  # spill or placement changed, peak tilts within 0.3 degrees, cups within
+  # 1 mm); 0.004 halves the controller's cost of 0.002.
+  control_period: 0.004
   # Sampling period of the robot's track in the recordings and of the
   # outcomes' peak tilt, acceleration and furniture contact [s]: a whole
   # number of timesteps.

@@ -176,7 +176,7 @@ properties:
   robot:
     type: object
     additionalProperties: false
-    required: [classifier, mocap_origin, pick_center, pick_half_extent, place, timestep, record_period, modes, task]
+    required: [classifier, mocap_origin, pick_center, pick_half_extent, place, timestep, control_period, record_period, modes, task]
     properties:
       classifier: {enum: [paper, llr, baseline, transfer, majority, elapsed_threshold, peak_speed_threshold]}
       mocap_origin:
@@ -190,6 +190,7 @@ properties:
       pick_half_extent: {$ref: "#/definitions/point2"}
       place: {$ref: "#/definitions/point2"}
       timestep: {type: number, exclusiveMinimum: 0, maximum: 0.01}
+      control_period: {type: number, exclusiveMinimum: 0, maximum: 0.01}
       record_period: {type: number, exclusiveMinimum: 0}
       modes:
         description: the handling modes (robot/modes.py ModeParams), by the classifier's labels

@@ -51,10 +51,10 @@ def _task_runs(box_first: bool) -> dict[str, Any]:
             r = simulate_pick_place(mode, FILL_LEVELS[fill], DEFAULT_CUP_POS, DEFAULT_PLACE_POS, task_params=TaskParams(),
                                     with_track=False, box_first=box_first)
             out["runs"].append({
-                "mode": mode.name, "fill": fill, "n_steps": r.n_steps,
+                "mode": mode.name, "fill": fill, "n_steps": r.n_steps, "n_control_steps": r.n_control_steps,
                 "control_step": {"median_us": r.control_median_us, "p99_us": r.control_p99_us},
                 "mj_step": {"median_us": r.physics_median_us, "p99_us": r.physics_p99_us},
-                "qp_proxsuite_share": r.qp_proxsuite_steps / r.n_steps,
+                "qp_proxsuite_share": r.qp_proxsuite_steps / r.n_control_steps,
                 "spilled_fraction": r.spilled_fraction, "peak_cup_tilt_deg": r.peak_cup_tilt_deg,
                 "torque_violations": r.torque_violations, "n_fallbacks": r.n_fallbacks,
             })

@@ -67,7 +67,7 @@ def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: i
     import mujoco
 
     from carefulness.belief import PaperClassifier
-    from carefulness.robot.model import TIMESTEP
+    from carefulness.robot.model import CONTROL_PERIOD, TIMESTEP
     from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
     from carefulness.robot.pick_place import FILL_LEVELS, simulate_pick_place
     from carefulness.robot.scene import DEFAULT_CUP_POS, DEFAULT_PLACE_POS, build_scene
@@ -117,19 +117,21 @@ def run(models: list[Any] | None = None, trials: Path | None = None, n_trials: i
         ctrl, phys = res.controller_time_s, res.physics_time_s
         rows.append({
             "trial": key, "mode": mode, "fill": fill, "capture_steps": int(x.size), "physics_steps": res.n_steps,
+            "control_steps": res.n_control_steps,
             "classifier_s": t_clf, "controller_s": ctrl, "physics_s": phys,
             "robot_total_s": t_total, "other_s": t_total - ctrl - phys,
             "baseline_bare_mj_step_s": bare_s * res.n_steps,
             "control_median_us": res.control_median_us, "mj_step_median_us": res.physics_median_us,
-            "qp_proxsuite_share": res.qp_proxsuite_steps / res.n_steps,
+            "qp_proxsuite_share": res.qp_proxsuite_steps / res.n_control_steps,
         })
     parts = ("classifier_s", "controller_s", "physics_s", "robot_total_s", "other_s", "baseline_bare_mj_step_s")
     med = {k: float(np.median([r[k] for r in rows])) for k in parts}
     total = med["classifier_s"] + med["robot_total_s"]
     return {
         "what": "per-trial cost of replay: classifier (streaming, capture rate), controller (Pinocchio + QP, every "
-                "physics step), physics (mj_step), other (the simulation loop's bookkeeping); medians over trials",
+                "control period), physics (mj_step), other (the simulation loop's bookkeeping); medians over trials",
         "timestep_s": TIMESTEP,
+        "control_period_s": CONTROL_PERIOD,
         "n_trials": len(rows),
         "median_per_trial_s": med,
         "share_of_trial": {k: med[k] / total for k in ("classifier_s", "controller_s", "physics_s", "other_s")},

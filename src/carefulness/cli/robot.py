@@ -29,10 +29,10 @@ def demo(
     from carefulness.robot.trajectory import TaskParams
 
     robot_cfg = get(load_config(config, None), "robot")
-    timestep, record_every = timing_from_config(robot_cfg)
+    timing = timing_from_config(robot_cfg)
     with progress("robot demo", 1) as bar:
         results = demo_runs(modes_from_config(robot_cfg), TaskParams.from_config(robot_cfg),
-                            record_every=record_every, timestep=timestep)
+                            **timing)
         bar.advance(", ".join(f"{name}: spilled {r.spilled_fraction:.2f}" for name, r in results.items()))
     record_robot_runs(rrd, {name: RobotTrack.from_track(r.track) for name, r in results.items()},
                       application_id="carefulness:robot_demo")

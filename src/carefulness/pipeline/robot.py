@@ -1,9 +1,10 @@
 """Robot (``workflow/rules/robot.smk``): after each trial the simulated iiwa handles the cup as the classifier decided.
 
 When the recorded motion ends, the simulated KUKA iiwa 14 (MuJoCo physics
-and one QP every ``robot.timestep``) picks the cup, filled as in the trial, where the person left
-it (:func:`cup_position`) and places it at ``robot.place``, in the mode the
-``robot.classifier`` decided. One Rerun recording per trial (the person, the
+every ``robot.timestep``, one QP every ``robot.control_period``) picks the
+cup, filled as in the trial, where the person left it (:func:`cup_position`)
+and places it at ``robot.place``, in the mode the ``robot.classifier``
+decided. One Rerun recording per trial (the person, the
 beliefs and the robot on one timeline) and one outcome row per trial.
 """
 
@@ -108,7 +109,7 @@ def robot_participant(
     modes: Mapping[str, Any] = modes_from_config(get(cfg, "robot"))
     task_params = TaskParams.from_config(get(cfg, "robot"))
     place = tuple(float(v) for v in get(cfg, "robot.place")) + (SHELF_TOP_Z,)
-    timestep, record_every = timing_from_config(get(cfg, "robot"))
+    timing = timing_from_config(get(cfg, "robot"))
     fills = {name: c.fill for name, c in conditions(cfg).items()}
     objects = {name: ObjectShape.from_config(name, entry) for name, entry in (cfg.get("objects") or {}).items()}
     rrd_dir.mkdir(parents=True, exist_ok=True)
@@ -131,7 +132,7 @@ def robot_participant(
             cup = cup_position(final_xy, task, cfg)
             t0 = time.perf_counter()
             res = simulate_pick_place(modes[mode], fills[c], cup, place, task_params=task_params,
-                                      record_every=record_every, with_track=True, timestep=timestep)
+                                      with_track=True, **timing)
             t_sim = time.perf_counter() - t0
             record_trial(
                 rrd_dir / o / c / f"{t}.rrd",

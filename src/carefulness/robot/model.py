@@ -28,6 +28,7 @@ __all__ = [
     "ARM_JOINTS",
     "FLANGE_SITE",
     "SPEED_LIMIT_NUMERIC",
+    "CONTROL_PERIOD",
     "TIMESTEP",
     "ArmBody",
     "ArmFacts",
@@ -44,10 +45,12 @@ ARM_JOINTS: tuple[str, ...] = tuple(f"joint{i}" for i in range(1, 8))
 FLANGE_SITE = "flange"
 #: Name of the numeric custom field holding the joint speed limits [rad/s].
 SPEED_LIMIT_NUMERIC = "max_joint_speed_rad_s"
-#: Physics step and control period [s] (500 Hz: the period of KUKA's FRI torque overlay ranges 1 to 5 ms;
-#: the robot stage's outcome table at 1 ms agrees with this one within carefulness.bench.outcomes' tolerances,
-#: at 4 ms it does not).
+#: Physics step [s] (the robot stage's outcome table at 1 ms agrees with this one within
+#: carefulness.bench.outcomes' tolerances, at 4 ms it does not).
 TIMESTEP = 0.002
+#: Control period [s]: the QP controller computes the torques every this long and they are held between
+#: (250 Hz; the period of KUKA's FRI torque overlay ranges 1 to 5 ms). A whole number of physics steps.
+CONTROL_PERIOD = 0.004
 
 DEFAULT_ARMATURE = 0.1  # kg m^2, reflected rotor inertia (same value on every joint)
 DEFAULT_DAMPING = 0.5  # N m s / rad, viscous joint damping

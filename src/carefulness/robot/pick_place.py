@@ -32,7 +32,7 @@ from carefulness.errors import RobotModelError
 from carefulness.robot.cup import CUP, CUP_BODY
 from carefulness.robot.dynamics import ArmDynamics
 from carefulness.robot.liquid import LiquidParams, liquid_body_ids, spilled_mask
-from carefulness.robot.model import TIMESTEP, check_timestep
+from carefulness.robot.model import CONTROL_PERIOD, TIMESTEP, check_timestep
 from carefulness.robot.modes import MODE_NAMES, ModeParams
 from carefulness.robot.qp.controller import QPController, TaskTarget
 from carefulness.robot.scene import (
@@ -50,7 +50,7 @@ from carefulness.robot.trajectory import TaskParams, pick_and_place
 
 __all__ = [
     "FILL_LEVELS", "REST_ANGULAR_SPEED", "REST_HOLD_S", "REST_SPEED", "SETTLE_AFTER_S", "PickPlaceResult", "PickPlaceTrack", "clear_cache", "demo_runs",
-    "record_steps", "simulate_pick_place", "timing_from_config",
+    "period_steps", "record_steps", "simulate_pick_place", "timing_from_config",
 ]
 
 #: Fill level per condition (fraction of the cup's inner height).
@@ -123,19 +123,20 @@ class PickPlaceResult:
     ``n_spilled``, ``n_spheres``: the liquid proxy; ``qp_median_us`` /
     ``qp_p99_us``: QP time per control step (wall clock, so not
     reproducible), ``qp_iterations_mean`` / ``qp_iterations_max``: ProxSuite
-    iterations per step (reproducible), ``control_median_us`` /
+    iterations per control step (reproducible), ``control_median_us`` /
     ``control_p99_us``: whole control step (Pinocchio + QP);
     ``physics_median_us`` / ``physics_p99_us``: one ``mj_step`` of the same run (the in-run baseline);
     ``n_fallbacks``; ``qp_proxsuite_steps``: control steps whose QP went to
     ProxSuite (the others were solved by the box-constrained relaxation, see
     :mod:`carefulness.robot.qp.controller`);
-    ``torque_violations``: steps with a commanded
+    ``torque_violations``: control steps with a commanded
     ``|tau| > tau_max`` (0 by construction); ``env_contact_steps``: sampled
     steps (every ``record_every``) in which a link of the arm or the gripper
     touches the table, the shelf or the floor (the task is laid out so that
     it never does: a robot pressing on the furniture is a failed run, not a
     careful one); ``wall_time_s``: wall-clock time
-    of the run's stepping loop; ``controller_time_s``: the sum of the control
+    of the run's stepping loop; ``n_steps``: physics steps, ``n_control_steps``: control steps (one every
+    ``control_period``); ``controller_time_s``: the sum of the control
     steps' wall time (Pinocchio + QP) and ``physics_time_s``: the sum of the
     ``mj_step`` wall time (the rest of ``wall_time_s`` is the loop's own
     bookkeeping and recording); ``track``: the sampled run (None when not
@@ -174,6 +175,7 @@ class PickPlaceResult:
     physics_time_s: float = 0.0
     qp_proxsuite_steps: int = 0
     env_contact_steps: int = 0
+    n_control_steps: int = 0
 
     @property
     def placed(self) -> bool:
@@ -284,24 +286,39 @@ def _cell(lp: LiquidParams | None, timestep: float) -> _Cell:
     return cell
 
 
+def period_steps(period_s: float, timestep: float = TIMESTEP, *, what: str = "recording",
+                 key: str = "robot.record_period") -> int:
+    """The ``what`` period ``period_s`` [s] in physics steps of ``timestep`` [s].
+
+    Raises :class:`RobotModelError` (naming the config ``key``) unless it is a positive whole number of steps.
+    """
+    timestep = check_timestep(timestep)
+    if isinstance(period_s, bool) or not isinstance(period_s, (int, float, np.floating)):
+        raise RobotModelError(f"the {what} period must be a number of seconds ({key}), got {period_s!r}")
+    n = round(period_s / timestep)
+    if n < 1 or abs(n * timestep - period_s) > 1e-9:
+        raise RobotModelError(f"the {what} period {period_s} s must be a positive whole number of physics steps "
+                              f"of {timestep} s ({key} and robot.timestep in the config)")
+    return int(n)
+
+
 def record_steps(period_s: float, timestep: float = TIMESTEP) -> int:
     """The track's sampling period ``period_s`` [s] in physics steps of ``timestep`` [s] (``record_every``).
 
     Raises :class:`RobotModelError` unless it is a positive whole number of steps.
     """
-    timestep = check_timestep(timestep)
-    n = round(period_s / timestep)
-    if n < 1 or abs(n * timestep - period_s) > 1e-9:
-        raise RobotModelError(f"the recording period {period_s} s must be a positive whole number of physics steps "
-                              f"of {timestep} s (robot.record_period and robot.timestep in the config)")
-    return int(n)
+    return period_steps(period_s, timestep)
 
 
-def timing_from_config(robot_cfg: Mapping[str, Any]) -> tuple[float, int]:
-    """``(timestep [s], record_every [steps])`` from the config's ``robot`` section (``timestep``,
-    ``record_period``): the arguments of the same names of :func:`simulate_pick_place` and :func:`demo_runs`."""
+def timing_from_config(robot_cfg: Mapping[str, Any]) -> dict[str, float | int]:
+    """``timestep`` [s], ``control_period`` [s] and ``record_every`` [steps] from the config's ``robot`` section
+    (``timestep``, ``control_period``, ``record_period``): keyword arguments of :func:`simulate_pick_place`
+    and :func:`demo_runs`."""
     timestep = check_timestep(robot_cfg["timestep"])
-    return timestep, record_steps(float(robot_cfg["record_period"]), timestep)
+    control_period = float(robot_cfg["control_period"])
+    period_steps(control_period, timestep, what="control", key="robot.control_period")
+    return {"timestep": timestep, "control_period": control_period,
+            "record_every": record_steps(float(robot_cfg["record_period"]), timestep)}
 
 
 def _place(cell: _Cell, cup_pos: np.ndarray, place_pos: np.ndarray) -> mujoco.MjData:
@@ -367,6 +384,7 @@ def simulate_pick_place(
     box_first: bool = True,
     stop_when_settled: bool = True,
     timestep: float = TIMESTEP,
+    control_period: float = CONTROL_PERIOD,
 ) -> PickPlaceResult:
     """Simulate one pick and place of the cup in ``mode`` with the cup filled to ``fill_fraction``.
 
@@ -387,8 +405,10 @@ def simulate_pick_place(
     the task's end when the released cup has been at rest for :data:`REST_HOLD_S`
     by then, else as soon as it has, at most :data:`SETTLE_AFTER_S` after the
     task (False: always simulate the whole :data:`SETTLE_AFTER_S`; the outcome
-    is the same, the track longer); ``timestep`` [s]: the physics step and control period
-    (:data:`~carefulness.robot.model.TIMESTEP`), one QP per physics step.
+    is the same, the track longer); ``timestep`` [s]: the physics step
+    (:data:`~carefulness.robot.model.TIMESTEP`); ``control_period`` [s]: one QP every this long, a whole
+    number of physics steps (:data:`~carefulness.robot.model.CONTROL_PERIOD`): the torques and the gripper
+    command are held between (a zero-order hold, as on the robot's torque interface).
 
     The compiled workcell is kept per liquid configuration (:func:`clear_cache`
     forgets it): a run moves the cup and its liquid to ``cup_pos`` and starts
@@ -413,14 +433,16 @@ def simulate_pick_place(
     place_xyz = np.array(place_pos, float).reshape(-1)
     if cup_xyz.shape != (3,) or place_xyz.shape != (3,) or not np.all(np.isfinite([*cup_xyz, *place_xyz])):
         raise RobotModelError("cup_pos and place_pos must be finite 3-vectors [m]")
-    cell = _cell(lp if lp.count() > 0 else None, check_timestep(timestep))
+    timestep = check_timestep(timestep)
+    every = period_steps(control_period, timestep, what="control", key="robot.control_period")
+    cell = _cell(lp if lp.count() > 0 else None, timestep)
     scene, dyn = cell.scene, cell.dyn
     m = scene.model
     d = _place(cell, cup_xyz, place_xyz)
     dyn.reset_data()
     qa, va = _index(scene.arm_qpos_adr), _index(scene.arm_dof_adr)
     act, gact = _index(scene.arm_actuators), scene.gripper_actuator
-    ctrl = QPController(dyn, params, dt=m.opt.timestep, q_posture=d.qpos[qa].copy(), box_first=box_first)
+    ctrl = QPController(dyn, params, dt=every * m.opt.timestep, q_posture=d.qpos[qa].copy(), box_first=box_first)
     site = d.site(scene.tool_site)
     start = site.xpos.copy()
     traj = pick_and_place(start, cup_xyz, place_xyz, GRASP_ROT, params, task_params)
@@ -442,11 +464,12 @@ def simulate_pick_place(
     grip_cmd = np.array([s.gripper for s in traj.moves])[seg_idx]
     o_req = [s.orientation_required for s in traj.moves]
     rot = traj.rot
-    qp_us = np.zeros(n)
-    qp_iter = np.zeros(n, dtype=np.int64)
-    ctrl_us = np.zeros(n)
+    n_ctrl = -(-n // every)  # control steps: at k = 0, every, 2 every, ...
+    qp_us = np.zeros(n_ctrl)
+    qp_iter = np.zeros(n_ctrl, dtype=np.int64)
+    ctrl_us = np.zeros(n_ctrl)
     phys_us = np.zeros(n)
-    taus = np.zeros((n, 7))
+    taus = np.zeros((n_ctrl, 7))
     peak_tilt = peak_grip_tilt = peak_acc = 0.0
     v_prev = d.qvel[cup_qvel : cup_qvel + 3].copy()
     cup_v, cup_w = d.qvel[cup_qvel : cup_qvel + 3], d.qvel[cup_qvel + 3 : cup_qvel + 6]
@@ -464,22 +487,24 @@ def simulate_pick_place(
     target = TaskTarget(pos=P[0], vel=V[0], acc=A[0], rot=rot)
     wall0 = perf()
     n_run = n
+    j = 0  # control steps taken
     for k in range(n):
         i = seg_idx[k]
-        target.pos, target.vel, target.acc, target.orientation_required = P[k], V[k], A[k], o_req[i]
-        t0 = perf()
-        out = step(qpos[qa], qvel[va], target)
+        if k % every == 0:  # a control step: new torques and gripper command, held until the next one
+            target.pos, target.vel, target.acc, target.orientation_required = P[k], V[k], A[k], o_req[i]
+            t0 = perf()
+            out = step(qpos[qa], qvel[va], target)
+            ctrl_us[j] = perf() - t0
+            tau = out.tau
+            dctrl[act] = tau
+            dctrl[gact] = grip_cmd[k]
+            qp_us[j] = out.solve_time_us
+            qp_iter[j] = out.iterations
+            taus[j] = tau
+            j += 1
         t1 = perf()
-        tau = out.tau
-        dctrl[act] = tau
-        dctrl[gact] = grip_cmd[k]
         mj_step(m, d)
-        t2 = perf()
-        ctrl_us[k] = t1 - t0
-        phys_us[k] = t2 - t1
-        qp_us[k] = out.solve_time_us
-        qp_iter[k] = out.iterations
-        taus[k] = tau
+        phys_us[k] = perf() - t1
         if k >= k_release:  # released and at rest: the cheap velocity test first, then the contacts
             if cup_v.dot(cup_v) < rest_v2 and cup_w.dot(cup_w) < rest_w2 and not _touches(d, grip_cup):
                 if settled_at is None:
@@ -522,7 +547,8 @@ def simulate_pick_place(
             break
     wall = perf() - wall0
     n = n_run
-    ctrl_us, phys_us, qp_us, qp_iter, taus = ctrl_us[:n] * 1e6, phys_us[:n] * 1e6, qp_us[:n], qp_iter[:n], taus[:n]
+    phys_us = phys_us[:n] * 1e6
+    ctrl_us, qp_us, qp_iter, taus = ctrl_us[:j] * 1e6, qp_us[:j], qp_iter[:j], taus[:j]
     violations = int(np.count_nonzero(np.any(np.abs(taus) > tau_max, axis=1)))
     R = d.xmat[cup_id].reshape(3, 3)
     cup_final = d.xpos[cup_id].copy()
@@ -566,8 +592,8 @@ def simulate_pick_place(
         control_p99_us=float(np.percentile(ctrl_us, 99)),
         physics_median_us=float(np.median(phys_us)),
         physics_p99_us=float(np.percentile(phys_us, 99)),
-        qp_iterations_mean=float(qp_iter.mean()) if n else 0.0,
-        qp_iterations_max=int(qp_iter.max()) if n else 0,
+        qp_iterations_mean=float(qp_iter.mean()) if j else 0.0,
+        qp_iterations_max=int(qp_iter.max()) if j else 0,
         n_fallbacks=ctrl.n_fallbacks,
         torque_violations=violations,
         n_steps=n,
@@ -578,12 +604,13 @@ def simulate_pick_place(
         physics_time_s=float(phys_us.sum() * 1e-6),
         qp_proxsuite_steps=ctrl.n_proxsuite,
         env_contact_steps=env_contacts,
+        n_control_steps=j,
     )
 
 
 def demo_runs(
     modes: Mapping[str, ModeParams], task_params: TaskParams, *, record_every: int = 10,
-    timestep: float = TIMESTEP,
+    timestep: float = TIMESTEP, control_period: float = CONTROL_PERIOD,
 ) -> dict[str, PickPlaceResult]:
     """The robot demo: one careful and one not-careful pick and place of a full cup, with tracks.
 
@@ -591,13 +618,14 @@ def demo_runs(
     the cup starts at :data:`~carefulness.robot.scene.DEFAULT_CUP_POS` filled to
     ``FILL_LEVELS["full"]`` and goes to :data:`~carefulness.robot.scene.DEFAULT_PLACE_POS`;
     ``record_every``: track sampling period [physics steps of ``timestep``
-    seconds]. Returns the two results by mode name (careful first).
+    seconds]; ``control_period`` [s]: as in :func:`simulate_pick_place`. Returns the two results by mode name (careful first).
     """
     missing = [m for m in MODE_NAMES if m not in modes]
     if missing:
         raise RobotModelError(f"demo_runs needs the modes {list(MODE_NAMES)}; missing {missing}")
     return {
         name: simulate_pick_place(modes[name], FILL_LEVELS["full"], DEFAULT_CUP_POS, DEFAULT_PLACE_POS,
-                                  task_params=task_params, record_every=record_every, timestep=timestep)
+                                  task_params=task_params, record_every=record_every, timestep=timestep,
+                                  control_period=control_period)
         for name in MODE_NAMES
     }

@@ -65,7 +65,7 @@ _SOLVED_NAME = _SOLVED.name
 UNCONSTRAINED = "unconstrained"
 #: The status of a step whose box-constrained relaxation (acceleration bounds active) met the torque limits.
 BOX_QP = "box_qp"
-# Looked up once (the control step runs at every physics step; module attribute lookups add up).
+# Looked up once (the control step runs every few milliseconds of simulated time; module attribute lookups add up).
 _perf = time.perf_counter
 _isfinite = math.isfinite
 _abs, _maximum, _minimum, _multiply, _subtract = np.abs, np.maximum, np.minimum, np.multiply, np.subtract
