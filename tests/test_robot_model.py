@@ -43,7 +43,7 @@ def test_arm_mjcf_matches_facts():
         np.testing.assert_allclose(a.ctrlrange, [-facts.max_torque[i], facts.max_torque[i]])
         np.testing.assert_allclose(a.forcerange, [-facts.max_torque[i], facts.max_torque[i]])
     np.testing.assert_allclose(m.numeric("max_joint_speed_rad_s").data, facts.max_speed, rtol=1e-5)
-    assert m.opt.timestep == TIMESTEP == 0.002
+    assert m.opt.timestep == TIMESTEP == 0.0025
     np.testing.assert_allclose(m.site("flange").pos, facts.bodies[-1].flange_offset)
 
 

@@ -13,7 +13,7 @@ from carefulness.errors import RobotModelError
 from carefulness.robot.modes import CAREFUL, NOT_CAREFUL
 from carefulness.robot.model import CONTROL_PERIOD, TIMESTEP
 from carefulness.robot.pick_place import (
-    SETTLE_AFTER_S, FILL_LEVELS, clear_cache, demo_runs, period_steps, record_steps, simulate_pick_place,
+    RECORD_PERIOD, SETTLE_AFTER_S, FILL_LEVELS, clear_cache, demo_runs, period_steps, record_steps, simulate_pick_place,
     timing_from_config,
 )
 from carefulness.robot.scene import DEFAULT_CUP_POS, DEFAULT_PLACE_POS
@@ -204,7 +204,8 @@ def test_the_recording_and_control_periods_are_whole_numbers_of_physics_steps():
     assert period_steps(0.004, 0.002, what="control") == 2
     # the workflow's config gives the library's defaults (the benches and the tests run with them)
     cfg = yaml.safe_load((Path(__file__).resolve().parents[1] / "workflow" / "config.yaml").read_text())["robot"]
-    assert timing_from_config(cfg) == {"timestep": TIMESTEP, "control_period": CONTROL_PERIOD, "record_every": 10}
+    assert timing_from_config(cfg) == {"timestep": TIMESTEP, "control_period": CONTROL_PERIOD, "record_every": 8}
+    assert record_steps(RECORD_PERIOD, TIMESTEP) == 8 and period_steps(CONTROL_PERIOD, TIMESTEP) == 2
     with pytest.raises(RobotModelError, match="timestep"):
         timing_from_config({**cfg, "timestep": "2 ms"})
     with pytest.raises(RobotModelError, match="robot.control_period"):
@@ -215,7 +216,7 @@ def test_the_recording_and_control_periods_are_whole_numbers_of_physics_steps():
     with pytest.raises(RobotModelError, match="timestep"):
         run("careful", "empty", timestep=0.0)
     with pytest.raises(RobotModelError, match="control period"):
-        run("careful", "empty", control_period=0.001)  # shorter than the 2 ms physics step
+        run("careful", "empty", control_period=0.001)  # shorter than the 2.5 ms physics step
     with pytest.raises(RobotModelError, match="control period must be a number"):
         run("careful", "empty", control_period="4 ms")
 
@@ -227,21 +228,21 @@ def test_the_torques_are_held_between_control_steps():
     tau = r.track.joint_torque[: 2 * (len(r.track.joint_torque) // 2)]
     assert np.array_equal(tau[0::2], tau[1::2]), "the torque changed between control steps"
     assert np.all(np.any(tau[2::2] != tau[:-2:2], axis=1)), "a control step left the torque unchanged"
-    every = run("careful", "empty", record_every=1, control_period=0.002)
+    every = run("careful", "empty", record_every=1, control_period=TIMESTEP)
     assert every.n_control_steps == every.n_steps
 
 
 @pytest.mark.parametrize(("mode", "fill"), [("not_careful", "full"), ("careful", "full")])
-def test_the_outcome_does_not_depend_on_halving_the_timestep_and_the_control_period(mode, fill):
-    # The default 2 ms step and 4 ms control period against 1 ms and a QP every step (twice the physics steps,
-    # four times the QPs; the recording period the same 20 ms): the same spill, tilts and place, within the
+def test_the_outcome_is_that_of_1_ms_steps_and_a_qp_every_step(mode, fill):
+    # The default 2.5 ms step and 5 ms control period against 1 ms and a QP every step (2.5 times the physics
+    # steps, 5 times the QPs; the recording period the same 20 ms): the same spill, tilts and place, within the
     # tolerances carefulness.bench.outcomes holds the robot stage to.
     from carefulness.bench.outcomes import TOLERANCES
 
-    a = run(mode, fill, cup=(0.77, -0.12, DEFAULT_CUP_POS[2]), record_every=10, with_track=False)
+    a = run(mode, fill, cup=(0.77, -0.12, DEFAULT_CUP_POS[2]), with_track=False)
     b = run(mode, fill, cup=(0.77, -0.12, DEFAULT_CUP_POS[2]), record_every=20, with_track=False, timestep=0.001,
             control_period=0.001)
-    assert b.n_steps > 1.9 * a.n_steps and b.n_control_steps > 3.8 * a.n_control_steps
+    assert b.n_steps > 2.4 * a.n_steps and b.n_control_steps > 4.9 * a.n_control_steps
     assert a.n_spilled == b.n_spilled and a.placed and b.placed
     assert a.planned_duration_s == b.planned_duration_s
     assert a.torque_violations == b.torque_violations == 0 and a.env_contact_steps == b.env_contact_steps == 0

@@ -210,20 +210,20 @@ robot:
   pick_half_extent: [0.05, 0.05]
   # Place location on the shelf (robot frame, m).
   place: [0.8, 0.3]
-  # Physics step [s]: MuJoCo steps every 2 ms. The demo cohort's outcome
-  # table at 0.001 agrees with this one within `carefulness bench outcomes`'
-  # tolerances (no spill or placement changed, peak tilts within 0.4 degrees,
-  # cups within 1 mm); at 0.004 it does not (peak tilts beyond 0.5 degrees in
-  # 5 % of the trials, measured with the grasp at 0.075). 0.002 halves the
-  # robot stage's cost of 0.001.
-  timestep: 0.002
-  # Control period [s]: the QP controller computes the torques every 4 ms
-  # (250 Hz; KUKA's FRI torque overlay runs at 1 to 5 ms) and they are held
-  # between; a whole number of timesteps. The demo cohort's outcome table
-  # with a QP every 2 ms agrees with this one within the same tolerances (no
-  # spill or placement changed, peak tilts within 0.3 degrees, cups within
-  # 1 mm); 0.004 halves the controller's cost of 0.002.
-  control_period: 0.004
+  # Physics step [s]: MuJoCo steps every 2.5 ms. MuJoCo keeps every
+  # contact's time constant at least twice the step, so the finger pads' and
+  # the liquid's 4 ms act as 5 ms (the liquid's spill tilts are unchanged).
+  timestep: 0.0025
+  # Control period [s]: the QP controller computes the torques every 5 ms
+  # (200 Hz; KUKA's FRI torque overlay runs at 1 to 5 ms) and they are held
+  # between; a whole number of timesteps.
+  # The demo cohort's outcome table with 1 ms steps and a QP every step
+  # agrees with this one within `carefulness bench outcomes`' tolerances (no
+  # spill or placement changed, peak tilts within 0.33 degrees, cups within
+  # 1 mm) for 2.2 times the robot jobs' time; with 4 ms steps it does not
+  # (peak tilts beyond 0.5 degrees in 5 % of the trials, measured with the
+  # grasp at 0.075).
+  control_period: 0.005
   # Sampling period of the robot's track in the recordings and of the
   # outcomes' peak tilt, acceleration and furniture contact [s]: a whole
   # number of timesteps.

@@ -45,12 +45,14 @@ ARM_JOINTS: tuple[str, ...] = tuple(f"joint{i}" for i in range(1, 8))
 FLANGE_SITE = "flange"
 #: Name of the numeric custom field holding the joint speed limits [rad/s].
 SPEED_LIMIT_NUMERIC = "max_joint_speed_rad_s"
-#: Physics step [s] (the robot stage's outcome table at 1 ms agrees with this one within
-#: carefulness.bench.outcomes' tolerances, at 4 ms it does not).
-TIMESTEP = 0.002
+#: Physics step [s] (the robot stage's outcome table with 1 ms steps and a QP every step agrees with this
+#: one and :data:`CONTROL_PERIOD` within carefulness.bench.outcomes' tolerances; with 4 ms steps it does
+#: not). MuJoCo keeps every contact's time constant at least twice the step, so the finger pads' and the
+#: liquid's 4 ms act as 5 ms here (the liquid's spill tilts are the same: robot/calibration.py).
+TIMESTEP = 0.0025
 #: Control period [s]: the QP controller computes the torques every this long and they are held between
-#: (250 Hz; the period of KUKA's FRI torque overlay ranges 1 to 5 ms). A whole number of physics steps.
-CONTROL_PERIOD = 0.004
+#: (200 Hz; the period of KUKA's FRI torque overlay ranges 1 to 5 ms). A whole number of physics steps.
+CONTROL_PERIOD = 0.005
 
 DEFAULT_ARMATURE = 0.1  # kg m^2, reflected rotor inertia (same value on every joint)
 DEFAULT_DAMPING = 0.5  # N m s / rad, viscous joint damping

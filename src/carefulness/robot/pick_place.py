@@ -2,8 +2,8 @@
 
 :func:`simulate_pick_place` builds the workcell (optionally with the liquid
 proxy in the cup), runs the QP controller (:mod:`carefulness.robot.qp`) in
-MuJoCo physics (a QP and a physics step every :data:`~carefulness.robot.model.TIMESTEP`,
-2 ms) along the pick-and-place trajectory of the requested
+MuJoCo physics (a physics step every :data:`~carefulness.robot.model.TIMESTEP`, 2.5 ms, and a
+QP every :data:`~carefulness.robot.model.CONTROL_PERIOD`, 5 ms) along the pick-and-place trajectory of the requested
 mode and returns a :class:`PickPlaceResult`: outcome (cup error at the place,
 tilt, spilled fraction), timing, controller statistics and a sampled
 :class:`PickPlaceTrack` of the bodies (plain arrays; turn it into a recording
@@ -49,10 +49,12 @@ from carefulness.robot.scene import (
 from carefulness.robot.trajectory import TaskParams, pick_and_place
 
 __all__ = [
-    "FILL_LEVELS", "REST_ANGULAR_SPEED", "REST_HOLD_S", "REST_SPEED", "SETTLE_AFTER_S", "PickPlaceResult", "PickPlaceTrack", "clear_cache", "demo_runs",
+    "FILL_LEVELS", "RECORD_PERIOD", "REST_ANGULAR_SPEED", "REST_HOLD_S", "REST_SPEED", "SETTLE_AFTER_S", "PickPlaceResult", "PickPlaceTrack", "clear_cache", "demo_runs",
     "period_steps", "record_steps", "simulate_pick_place", "timing_from_config",
 ]
 
+#: Default sampling period [s] of the track and of the sampled outcomes (the config's ``robot.record_period``).
+RECORD_PERIOD = 0.02
 #: Fill level per condition (fraction of the cup's inner height).
 FILL_LEVELS: dict[str, float] = {"empty": 0.0, "half": 0.5, "full": 0.9}
 #: Time [s] simulated at most after the end of the task so the released cup comes to rest ...
@@ -379,7 +381,7 @@ def simulate_pick_place(
     *,
     task_params: TaskParams,
     liquid_params: LiquidParams | None = None,
-    record_every: int = 10,
+    record_every: int | None = None,
     with_track: bool = True,
     box_first: bool = True,
     stop_when_settled: bool = True,
@@ -398,7 +400,8 @@ def simulate_pick_place(
     timing and geometry of the task (``TaskParams.from_config(robot_cfg)``);
     ``liquid_params``: the sphere proxy (default :class:`LiquidParams`; its
     ``fill_fraction`` is replaced by ``fill_fraction``); ``record_every``:
-    track sampling period in physics steps (``timestep`` each; :func:`record_steps`); ``with_track``: keep
+    track sampling period in physics steps (``timestep`` each; None: :data:`RECORD_PERIOD`, :func:`record_steps`);
+    ``with_track``: keep
     the sampled track; ``box_first``: the controller's shortcut
     (:class:`~carefulness.robot.qp.controller.QPController`; False hands every
     step to ProxSuite, for comparisons); ``stop_when_settled``: end the run at
@@ -425,8 +428,10 @@ def simulate_pick_place(
         )
     params = mode
     ff = float(fill_fraction)
-    if record_every < 1:
-        raise RobotModelError(f"record_every must be a positive number of steps, got {record_every}")
+    if record_every is None:
+        record_every = record_steps(RECORD_PERIOD, timestep)
+    if isinstance(record_every, bool) or not isinstance(record_every, (int, np.integer)) or record_every < 1:
+        raise RobotModelError(f"record_every must be a positive whole number of steps, got {record_every!r}")
     lp = liquid_params or LiquidParams()
     lp = LiquidParams(**{**lp.__dict__, "fill_fraction": ff})
     cup_xyz = np.array(cup_pos, float).reshape(-1)
@@ -609,7 +614,7 @@ def simulate_pick_place(
 
 
 def demo_runs(
-    modes: Mapping[str, ModeParams], task_params: TaskParams, *, record_every: int = 10,
+    modes: Mapping[str, ModeParams], task_params: TaskParams, *, record_every: int | None = None,
     timestep: float = TIMESTEP, control_period: float = CONTROL_PERIOD,
 ) -> dict[str, PickPlaceResult]:
     """The robot demo: one careful and one not-careful pick and place of a full cup, with tracks.
@@ -617,8 +622,8 @@ def demo_runs(
     ``modes`` holds ``careful`` and ``not_careful`` (``modes_from_config(robot_cfg)``);
     the cup starts at :data:`~carefulness.robot.scene.DEFAULT_CUP_POS` filled to
     ``FILL_LEVELS["full"]`` and goes to :data:`~carefulness.robot.scene.DEFAULT_PLACE_POS`;
-    ``record_every``: track sampling period [physics steps of ``timestep``
-    seconds]; ``control_period`` [s]: as in :func:`simulate_pick_place`. Returns the two results by mode name (careful first).
+    ``record_every``, ``timestep`` and ``control_period``: as in :func:`simulate_pick_place`. Returns the two
+    results by mode name (careful first).
     """
     missing = [m for m in MODE_NAMES if m not in modes]
     if missing:
