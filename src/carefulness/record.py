@@ -946,8 +946,12 @@ def record_trial(
     if steps.height == 0:
         raise ValueError(f"record_trial({trial_key}): steps is empty")
 
+    # Every numeric column the recording reads, as float64 with NaN for null, converted in one pass.
+    numeric = steps.select(pl.col(c).cast(pl.Float64).fill_null(np.nan) for c in steps.columns
+                           if steps.schema[c].is_numeric() and c != "step")
+
     def col(name: str) -> np.ndarray:
-        return steps.get_column(name).cast(pl.Float64).fill_null(np.nan).to_numpy()
+        return numeric.get_column(name).to_numpy()
 
     step = steps.get_column("step").cast(pl.Int64).to_numpy()
     t = col("t")
