@@ -4,7 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 from carefulness.bench.workflow import per_rule_times, scaled_cohort
+from carefulness.errors import CarefulnessError
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -84,3 +87,29 @@ def test_the_whole_run_cpu_counts_what_a_finished_child_and_its_own_child_used()
     used = _children_cpu_s() - before
     assert grandchild > 0.05
     assert used >= grandchild - 1e-3
+
+
+def test_the_robot_stage_alone_reruns_exactly_the_robot_outputs(tmp_path):
+    from carefulness.bench.workflow import robot_alone_command
+
+    with pytest.raises(CarefulnessError, match="no robot outputs"):
+        robot_alone_command(tmp_path)
+    (tmp_path / "robot").mkdir()
+    for p in ("p02", "p01"):
+        (tmp_path / "robot" / f"{p}.parquet").write_bytes(b"")
+    cmd = robot_alone_command(tmp_path)
+    assert cmd[:3] == ["--forcerun", "robot", "--"]
+    assert cmd[3:] == [str(tmp_path / "robot" / "p01.parquet"), str(tmp_path / "robot" / "p02.parquet")]
+
+
+def test_the_ratio_of_the_robot_stage_alone_is_reported_when_both_have_it():
+    from carefulness.bench.workflow import over_baseline
+
+    cur = {"robot_per_trial_s": {"wall": 0.2, "cpu": 0.1}, "clean_s": 70.0,
+           "robot_alone": {"per_trial_s": {"wall": 0.15, "cpu": 0.16}}}
+    base = {"robot_per_trial_s": {"wall": 0.4, "cpu": 0.4}, "clean_s": 140.0,
+            "robot_alone": {"per_trial_s": {"wall": 0.45, "cpu": 0.48}}}
+    r = over_baseline(cur, base)
+    assert r["robot_alone_per_trial_over_baseline"] == {"wall": 0.333, "cpu": 0.333}
+    without = {k: v for k, v in cur.items() if k != "robot_alone"}
+    assert "robot_alone_per_trial_over_baseline" not in over_baseline(without, base)

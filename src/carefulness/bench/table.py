@@ -133,6 +133,15 @@ def _workflow(d: dict[str, Any]) -> list[Row]:
                 f"({bper['wall']:.3f} s, {bper['cpu']:.3f} s), run just before; its clean run "
                 f"{base['clean_s']:.0f} s",
             ))
+        if base and "robot_alone_per_trial_over_baseline" in s:
+            per, bper = s["robot_alone"]["per_trial_s"], base["robot_alone"]["per_trial_s"]
+            r = s["robot_alone_per_trial_over_baseline"]
+            rows.append((
+                "", f"robot stage per trial at {k}x, alone (every robot job again, one at a time)",
+                f"{per['wall']:.3f} s wall, {per['cpu']:.3f} s CPU (exact)",
+                f"{r['wall']:.2f}x (wall) and {r['cpu']:.2f}x (CPU) commit `{d['baseline']['commit']}`'s "
+                f"({bper['wall']:.3f} s, {bper['cpu']:.3f} s)",
+            ))
     return rows
 
 

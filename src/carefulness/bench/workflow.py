@@ -22,6 +22,15 @@ cost per trial (its jobs' summed wall and CPU seconds over the trials in
 ``results/robot/*.parquet``) is reported for both and as a ratio: a claim
 such as "the robot stage at a third of its cost" is then a measurement of
 one machine, not a comparison of figures taken on different days.
+
+In a clean run the robot jobs share the two cores with whatever else runs
+(the model fits, the replays, snakemake itself), and the baseline's longer
+jobs meet other neighbours than this checkout's. So at the scales of
+``baseline_scales`` both checkouts also rerun the robot stage alone
+(``robot_alone``: every robot job again, one at a time, ``--cores 1
+--forcerun robot``): its cost per trial without neighbours, the wall seconds
+of its jobs (exact) and the CPU seconds of that whole run (exact, snakemake's
+own included).
 """
 
 from __future__ import annotations
@@ -90,12 +99,12 @@ def _git_commit(repo: Path) -> str:
 
 
 def _snakemake(repo: Path, logs: Path, results: Path, cores: int,
-               bin_dir: Path | None = None) -> tuple[float, subprocess.CompletedProcess]:
+               bin_dir: Path | None = None, extra: list[str] | None = None) -> tuple[float, subprocess.CompletedProcess]:
     bin_dir = bin_dir or Path(sys.executable).parent
     env = dict(os.environ)
     env["PATH"] = f"{bin_dir}{os.pathsep}{env.get('PATH', '')}"
     cmd = [str(bin_dir / "snakemake"), "--cores", str(cores), "--nolock", "--quiet", "--directory", str(repo),
-           "--config", f"logs={logs}", f"results={results}"]
+           "--config", f"logs={logs}", f"results={results}", *(extra or [])]
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, cwd=repo, env=env, capture_output=True, text=True)
     return time.perf_counter() - t0, proc
@@ -113,15 +122,44 @@ def over_baseline(current: dict[str, Any], baseline: dict[str, Any]) -> dict[str
     def ratio(a: float | None, b: float | None) -> float | None:
         return round(a / b, 3) if a and b else None
 
-    return {"robot_per_trial_over_baseline": {key: ratio(current["robot_per_trial_s"][key],
-                                                         baseline["robot_per_trial_s"][key])
-                                              for key in ("wall", "cpu")},
-            "clean_over_baseline": ratio(current["clean_s"], baseline["clean_s"])}
+    out = {"robot_per_trial_over_baseline": {key: ratio(current["robot_per_trial_s"][key],
+                                                        baseline["robot_per_trial_s"][key])
+                                             for key in ("wall", "cpu")},
+           "clean_over_baseline": ratio(current["clean_s"], baseline["clean_s"])}
+    if "robot_alone" in current and "robot_alone" in baseline:
+        out["robot_alone_per_trial_over_baseline"] = {
+            key: ratio(current["robot_alone"]["per_trial_s"][key], baseline["robot_alone"]["per_trial_s"][key])
+            for key in ("wall", "cpu")}
+    return out
+
+
+def robot_alone_command(results: Path) -> list[str]:
+    """The snakemake arguments that rerun every robot job (the outputs in ``results/robot``) and nothing else."""
+    targets = [str(f) for f in sorted((results / "robot").glob("*.parquet"))]
+    if not targets:
+        raise CarefulnessError(f"{results}/robot: no robot outputs to rerun; run the workflow first")
+    return ["--forcerun", "robot", "--", *targets]
+
+
+def _robot_alone(repo: Path, logs: Path, results: Path, bin_dir: Path | None, what: str) -> dict[str, Any]:
+    """The robot stage run again, alone and one job at a time: its cost per trial without neighbours."""
+    cpu0 = _children_cpu_s()
+    wall_s, proc = _snakemake(repo, logs, results, 1, bin_dir, robot_alone_command(results))
+    cpu_s = _children_cpu_s() - cpu0
+    if proc.returncode != 0:
+        raise CarefulnessError(f"{repo}: the robot stage's rerun failed ({what}): {proc.stderr[-2000:]}")
+    robot = per_rule_times(results / "benchmarks").get("robot", {"jobs": 0, "wall_s": 0.0})
+    n = robot_trials(results)
+    return {"what": "every robot job again, alone, one at a time (--cores 1 --forcerun robot)",
+            "jobs": robot["jobs"], "run_s": round(wall_s, 1), "run_cpu_s": round(cpu_s, 1),
+            "per_trial_s": {"wall": round(robot["wall_s"] / n, 4) if n else None,
+                            "cpu": round(cpu_s / n, 4) if n else None}}
 
 
 def _clean_and_noop(repo: Path, logs: Path, results: Path, cores: int, bin_dir: Path | None,
-                    what: str) -> dict[str, Any]:
-    """One clean run and one no-op rerun of ``repo``'s workflow on ``logs``, with the per-rule split."""
+                    what: str, robot_alone: bool = False) -> dict[str, Any]:
+    """One clean run and one no-op rerun of ``repo``'s workflow on ``logs``, with the per-rule split
+    (and, with ``robot_alone``, the robot stage run again alone: :func:`_robot_alone`)."""
     load0 = os.getloadavg()
     cpu0 = _children_cpu_s()
     clean_s, proc = _snakemake(repo, logs, results, cores, bin_dir)
@@ -134,7 +172,7 @@ def _clean_and_noop(repo: Path, logs: Path, results: Path, cores: int, bin_dir: 
     rules = per_rule_times(results / "benchmarks")
     robot = rules.get("robot", {"wall_s": 0.0, "cpu_s": 0.0})
     n_robot = robot_trials(results)
-    return {
+    out = {
         "clean_s": round(clean_s, 1), "clean_cpu_s": round(clean_cpu_s, 1), "noop_s": round(noop_s, 2),
         "job_wall_s": round(sum(r["wall_s"] for r in rules.values()), 1),
         "job_cpu_s": round(sum(r["cpu_s"] for r in rules.values()), 1),
@@ -144,6 +182,9 @@ def _clean_and_noop(repo: Path, logs: Path, results: Path, cores: int, bin_dir: 
         "per_rule": rules, "load_average_start": [round(x, 2) for x in load0],
         "load_average_end": [round(x, 2) for x in os.getloadavg()],
     }
+    if robot_alone:
+        out["robot_alone"] = _robot_alone(repo, logs, results, bin_dir, what)
+    return out
 
 
 def run(repo: Path | None = None, scales: tuple[int, ...] = (1, 4), cores: int = 2,
@@ -177,11 +218,12 @@ def run(repo: Path | None = None, scales: tuple[int, ...] = (1, 4), cores: int =
             n = scaled_cohort(repo / "logs", logs, k)
             if baseline is not None and k in baseline_scales:
                 b = _clean_and_noop(baseline, logs, base / "baseline-results", cores, base_bin,
-                                    f"baseline at scale {k}")
+                                    f"baseline at scale {k}", robot_alone=True)
                 out["baseline"]["scales"][str(k)] = {"participants": n, **b}
                 shutil.rmtree(base / "baseline-results")
+            with_alone = baseline is not None and k in baseline_scales
             out["scales"][str(k)] = s = {"participants": n, **_clean_and_noop(repo, logs, results, cores, None,
-                                                                               f"scale {k}")}
+                                                                               f"scale {k}", with_alone)}
             if baseline is not None and k in baseline_scales:
                 s.update(over_baseline(s, out["baseline"]["scales"][str(k)]))
             if keep is not None:
