@@ -220,9 +220,10 @@ robot:
   # The demo cohort's outcome table with 1 ms steps and a QP every step
   # agrees with this one within `carefulness bench outcomes`' tolerances (no
   # spill or placement changed, peak tilts within 0.33 degrees, cups within
-  # 1 mm) for 2.2 times the robot jobs' time; with 4 ms steps it does not
-  # (peak tilts beyond 0.5 degrees in 5 % of the trials, measured with the
-  # grasp at 0.075).
+  # 1 mm; mean completion per condition and mode within 0.05 s) for 2.2
+  # times the robot jobs' time; with 4 ms steps it does not (peak tilts
+  # beyond 0.5 degrees in 5 % of the trials, measured with the grasp at
+  # 0.075).
   control_period: 0.005
   # Sampling period of the robot's track in the recordings and of the
   # outcomes' peak tilt, acceleration and furniture contact [s]: a whole
