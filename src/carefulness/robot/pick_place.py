@@ -494,9 +494,9 @@ def simulate_pick_place(
     n_run = n
     j = 0  # control steps taken
     for k in range(n):
-        i = seg_idx[k]
         if k % every == 0:  # a control step: new torques and gripper command, held until the next one
-            target.pos, target.vel, target.acc, target.orientation_required = P[k], V[k], A[k], o_req[i]
+            target.pos, target.vel, target.acc = P[k], V[k], A[k]
+            target.orientation_required = o_req[seg_idx[k]]
             t0 = perf()
             out = step(qpos[qa], qvel[va], target)
             ctrl_us[j] = perf() - t0
@@ -547,7 +547,7 @@ def simulate_pick_place(
                 samples["tau"].append(tau.copy())
                 samples["tilt"].append(grip_tilt)
                 samples["qp"].append(out.solve_time_us)
-                samples["seg"].append(names[i])
+                samples["seg"].append(names[seg_idx[k]])
         if n_run <= k + 1:
             break
     wall = perf() - wall0
